@@ -18,9 +18,11 @@ demo: $(STAMP)
 	$(BIN)/vimantic demo --data .demo
 
 test: $(STAMP)
+	bash .ci/install-browser
 	$(BIN)/python -m pytest
 
 bench: $(STAMP)
+	$(BIN)/pip install --quiet -e '.[test,bench]'
 	$(BIN)/python -m bench
 
 clean:

@@ -12,9 +12,11 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Literal
 
+from kb.changes import ChangeSet
+
 log = logging.getLogger(__name__)
 
-ChangeKind = Literal["ingest", "object-removed", "layout", "map-created", "map-deleted"]
+ChangeKind = Literal["ingest", "object-removed", "layout", "settings", "map-created", "map-deleted"]
 
 
 @dataclass(frozen=True)
@@ -26,6 +28,8 @@ class ChangeEvent:
     robots: frozenset[str] = frozenset()
     """Names of the robots whose pose or last-seen time changed."""
     detections: int = 0
+    changes: ChangeSet | None = field(default=None, compare=False, repr=False)
+    """The statements the write job recorded (and the writer committed), for listeners that mirror a map."""
 
 
 Listener = Callable[[ChangeEvent], None]

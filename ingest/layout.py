@@ -2,16 +2,16 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints
 from shapely import Polygon
 
-from ingest.messages import Finite
+from ingest.messages import Camera, Finite
 from kb.errors import InvalidInput
 from kb.iris import validate_name
 from kb.ontology import Vocabulary
-from kb.records import DoorRecord, LayoutRecord, MapSettings, RoomRecord
+from kb.records import DEFAULT, CameraRecord, DoorRecord, LayoutRecord, MapSettings, RoomRecord
 
 RoomId = Annotated[str, StringConstraints(min_length=1, max_length=128, pattern=r"^[^\x00-\x20\x7f]+$")]
 Point2 = Annotated[list[Finite], Field(min_length=2, max_length=2)]
@@ -31,16 +31,32 @@ class DoorIn(BaseModel):
 
 
 class SettingsIn(BaseModel):
-    """The object manager's thresholds; omitted fields keep the paper's defaults."""
+    """The object manager's settings; omitted fields take their defaults (the paper's Table 2 for the first four).
+
+    `mode` "default" fuses with label distributions, association under position noise and existence from evidence
+    (`ingest.fusion`); "paper" by the paper's rules exactly. `camera` is the camera of robots that send none.
+    """
 
     model_config = ConfigDict(extra="forbid")
     min_score: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False)] = 0.8
     max_distance: Annotated[float, Field(gt=0.0, le=1000.0, allow_inf_nan=False)] = 2.0
     merge_distance: Annotated[float, Field(ge=0.0, le=100.0, allow_inf_nan=False)] = 0.1
     gamma: Annotated[int, Field(ge=1, le=1_000_000)] = 2
+    mode: Literal["default", "paper"] = DEFAULT
+    existence_threshold: Annotated[float, Field(gt=0.0, lt=1.0, allow_inf_nan=False)] = 0.8
+    fusion_min_score: Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False)] = 0.4
+    fusion_max_distance: Annotated[float, Field(gt=0.0, le=1000.0, allow_inf_nan=False)] = 4.0
+    negative_evidence: bool = True
+    camera: Camera | None = None
 
     def to_record(self) -> MapSettings:
-        return MapSettings(self.min_score, self.max_distance, self.merge_distance, self.gamma)
+        camera = None if self.camera is None else CameraRecord(
+            self.camera.yaw, self.camera.z, self.camera.hfov, self.camera.vfov, self.camera.min_range, self.camera.max_range
+        )
+        return MapSettings(
+            self.min_score, self.max_distance, self.merge_distance, self.gamma, self.mode, self.existence_threshold,
+            self.fusion_min_score, self.fusion_max_distance, self.negative_evidence, camera,
+        )
 
 
 class LayoutIn(BaseModel):

@@ -6,7 +6,8 @@ Rules, each configurable per map (`kb.records.MapSettings`):
 - a detection merges into an existing object of the same class when the nearest points of their boxes are
   at most 0.1 m apart (the nearest such object if several): the object's score becomes the mean score of its
   detections, its box the union of the boxes, its count one more; otherwise it starts a new object;
-- an object shows in the map once its count reaches γ = 2 (queries apply that threshold).
+- an object shows in the map once its count reaches γ = 2 (`ObjectRecord.shown`, recomputed whenever its count or γ
+  changes; queries read that flag).
 """
 
 from __future__ import annotations
@@ -15,10 +16,10 @@ import math
 from collections.abc import Iterable
 
 from ingest.geometry import bounding_radius, box_distance, union_box
-from ingest.observation import LOW_SCORE, TOO_FAR, UNKNOWN_CATEGORY, Observation, Outcome
+from ingest.observation import LOW_SCORE, TOO_FAR, UNKNOWN_CATEGORY, FrameView, Observation, Outcome
 from ingest.rooms import RoomLocator
 from ingest.spatial import GridIndex
-from kb.records import MapSettings, ObjectRecord
+from kb.records import LayoutRecord, MapSettings, ObjectRecord
 
 
 class PaperObjectManager:
@@ -42,6 +43,9 @@ class PaperObjectManager:
         self.next_number = next_number
         self.touched: set[int] = set()
         """Numbers of the objects changed since the caller last cleared this set."""
+        self.merged: dict[int, int] = {}
+        """Objects merged into others (the paper's rules never merge objects): always empty."""
+        self.aliases: dict[int, int] = {}
         for obj in objects:
             self._index(obj)
             self.next_number = max(self.next_number, obj.number + 1)
@@ -61,11 +65,27 @@ class PaperObjectManager:
         match.score = (match.score * n + obs.score) / (n + 1)
         match.box = union_box(match.box, obs.box)
         match.detections = n + 1
+        match.shown = match.detections >= self.settings.gamma
         match.first_seen = min(match.first_seen, obs.stamp)
         match.last_seen = max(match.last_seen, obs.stamp)
         self._index(match)
         self.touched.add(match.number)
         return Outcome(match.number)
+
+    def begin_frame(self, frame: FrameView) -> None:
+        """The paper's rules take no account of frames (no negative evidence)."""
+
+    def end_frame(self) -> None:
+        """The paper's rules take no account of frames (no negative evidence)."""
+
+    def apply_settings(self, settings: MapSettings) -> None:
+        """Use new settings: every object whose shown flag changes with the new γ is marked touched."""
+        self.settings = settings
+        for obj in self.objects.values():
+            shown = obj.detections >= settings.gamma
+            if shown != obj.shown:
+                obj.shown = shown
+                self.touched.add(obj.number)
 
     def locate_touched(self) -> None:
         """Assign the touched objects to the rooms holding their centres.
@@ -84,7 +104,7 @@ class PaperObjectManager:
         self.touched.add(number)
         return obj
 
-    def relocate(self, rooms: RoomLocator) -> None:
+    def relocate(self, rooms: RoomLocator, layout: LayoutRecord | None = None) -> None:
         """Use a new layout: every object whose room changes is marked touched."""
         self.rooms = rooms
         for obj in self.objects.values():
@@ -121,6 +141,7 @@ class PaperObjectManager:
             first_seen=obs.stamp,
             last_seen=obs.stamp,
             room=None,
+            shown=1 >= self.settings.gamma,
         )
         self._index(obj)
         self.touched.add(number)

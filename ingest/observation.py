@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from kb.records import Box
+from kb.records import Box, CameraRecord, Pose
 
 
 @dataclass(frozen=True, slots=True)
@@ -39,3 +39,18 @@ UNKNOWN_CATEGORY = "unknown-category"
 LOW_SCORE = "low-score"
 TOO_FAR = "too-far"
 REMOVED = "removed"
+
+
+@dataclass(frozen=True, slots=True)
+class FrameView:
+    """One detections message as the object manager sees it: who looked, when, from where and with which camera.
+
+    `pose` is None when the message placed its detections in the map frame without a pose; `camera` is None when
+    neither the message, nor an earlier message of the robot, nor the map's settings say what the camera covers.
+    """
+
+    robot: str
+    seq: int
+    stamp: float
+    pose: Pose | None = None
+    camera: CameraRecord | None = None

@@ -7,18 +7,22 @@ change set; the writer commits both together or the state is reloaded.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+
+from pyoxigraph import NamedNode
 
 from ingest.frames import compose
 from ingest.map_state import MapState
 from ingest.messages import DetectionsMessage, LocalizationMessage
-from ingest.observation import Observation
+from ingest.observation import FrameView, Observation
 from ingest.parse import IngestMessage, Rejected
 from kb import mapping
 from kb.changes import ChangeSet
 from kb.errors import InvalidInput
+from kb.queryfiles import load_query
+from kb.store import KnowledgeBase
 from kb.ontology import Vocabulary
-from kb.records import Box, DetectionRecord, FrameRecord, Pose, RobotRecord
+from kb.records import Box, CameraRecord, DetectionRecord, FrameRecord, Pose, RobotRecord
 
 
 @dataclass
@@ -72,12 +76,14 @@ def apply_batch(
     *,
     rejected: list[Rejected] | None = None,
     partial: bool = False,
+    kb: KnowledgeBase | None = None,
 ) -> BatchReport:
     """Apply `messages` (in order) to the map and record the statements to commit in `changes`.
 
     Args:
         rejected: messages already refused by parsing; with `partial` False any refusal refuses the batch.
         partial: apply the messages that can be applied and report the others, instead of all or nothing.
+        kb: the store, to relink the committed detections of objects that fusion merged into others.
 
     Raises:
         BatchRejected: something was refused and `partial` is False; nothing was changed.
@@ -91,7 +97,9 @@ def apply_batch(
     robots_touched: set[str] = set()
     manager = state.manager
     manager.touched.clear()
+    manager.merged.clear()
     batch_seen: set[tuple[str, int]] = set()
+    records: list[DetectionRecord] = []
     for index, message in messages:
         if index in refused_at:
             continue
@@ -113,8 +121,21 @@ def apply_batch(
             _update_robot(robot, pose, message.stamp)  # type: ignore[arg-type]
         else:
             robot.last_seen = max(robot.last_seen or message.stamp, message.stamp)
-        changes.insert(graph, mapping.frame_statements(state.iris, FrameRecord(message.robot, message.seq, message.stamp, pose)))
-        _fuse_detections(state, objects, message, pose, changes, report)
+        if message.camera is not None:
+            c = message.camera
+            robot.camera = mapping.quantise_camera(CameraRecord(c.yaw, c.z, c.hfov, c.vfov, c.min_range, c.max_range))
+        camera = robot.camera if robot.camera is not None else state.settings.camera
+        # Fusion sees each value exactly as the store keeps it, so that re-fusing from the store gives the same map.
+        pose = None if pose is None else mapping.quantise_pose(pose)
+        camera = None if camera is None else mapping.quantise_camera(camera)
+        stamp = mapping.quantise_stamp(message.stamp)
+        frame = FrameRecord(message.robot, message.seq, message.stamp, pose, state.next_arrival, camera)
+        state.next_arrival += 1
+        changes.insert(graph, mapping.frame_statements(state.iris, frame))
+        manager.begin_frame(FrameView(message.robot, message.seq, stamp, pose, camera))
+        _fuse_detections(state, objects, message, pose, stamp, records, report)
+        manager.end_frame()
+    _record_detections(state, records, changes, kb)
     manager.locate_touched()
     report.objects_touched = set(manager.touched)
     report.robots_touched = robots_touched
@@ -124,10 +145,11 @@ def apply_batch(
         changes.replace(graph, state.iris.object(number), statements)
     for name in robots_touched:
         changes.replace(graph, state.iris.robot(name), mapping.robot_statements(state.iris, state.robots[name]))
-    if manager.next_number != state.counter_written:
+    if manager.next_number != state.counter_written or state.next_arrival != state.arrival_written:
         report.objects_created = manager.next_number - state.counter_written
-        changes.replace(graph, state.iris.counters, mapping.counter_statements(state.iris, manager.next_number))
+        changes.replace(graph, state.iris.counters, mapping.counter_statements(state.iris, manager.next_number, state.next_arrival))
         state.counter_written = manager.next_number
+        state.arrival_written = state.next_arrival
     for robot_name, seq in batch_seen:
         state.seen.setdefault(robot_name, set()).add(seq)
     return report
@@ -145,10 +167,10 @@ def _fuse_detections(
     objects: Vocabulary,
     message: DetectionsMessage,
     pose: Pose | None,
-    changes: ChangeSet,
+    stamp: float,
+    records: list[DetectionRecord],
     report: BatchReport,
 ) -> None:
-    lines: list[str] = []
     for i, det in enumerate(message.detections):
         local = Box(det.position.x, det.position.y, det.position.z, det.yaw, det.size.x, det.size.y, det.size.z)
         if message.frame == "robot":
@@ -156,25 +178,58 @@ def _fuse_detections(
             box = compose(pose, local)
         else:
             box = local
+        box = mapping.quantise_box(box)
         distance = None if pose is None else math.hypot(box.x - pose.x, box.y - pose.y)
         scores = dict(det.scores) if det.scores else None
-        obs = Observation(det.category, objects.resolve(det.category), det.score, box, distance, message.stamp, message.robot, scores)
+        obs = Observation(det.category, objects.resolve(det.category), det.score, box, distance, stamp, message.robot, scores)
         outcome = state.manager.fuse(obs)
         report.detections += 1
         if outcome.is_fused:
             report.fused += 1
         else:
             report.filtered[outcome.filtered or "?"] = report.filtered.get(outcome.filtered or "?", 0) + 1
-        record = DetectionRecord(
-            robot=message.robot,
-            seq=message.seq,
-            index=i,
-            label=det.category,
-            score=det.score,
-            box=box,
-            object_number=outcome.object_number,
-            filtered=outcome.filtered,
-            scores=mapping.scores_json(scores),
+        records.append(
+            DetectionRecord(
+                robot=message.robot,
+                seq=message.seq,
+                index=i,
+                label=det.category,
+                score=det.score,
+                box=box,
+                object_number=outcome.object_number,
+                filtered=outcome.filtered,
+                scores=mapping.scores_json(scores),
+            )
         )
-        lines.extend(mapping.detection_statements(state.iris, record))
-    changes.append(state.iris.graph, lines)
+
+
+def _record_detections(state: MapState, records: list[DetectionRecord], changes: ChangeSet, kb: KnowledgeBase | None) -> None:
+    """The statements of the batch's detections, each linked to its object as it is after the batch's merges; the
+    earlier detections of objects merged away are relinked to the objects that took them over.
+
+    Those earlier detections are in the store, or, when an earlier job of the same commit group linked them, only in
+    that job's change set, which this job cannot read: `state.pending_links` keeps them until the writer's commit
+    count says they are committed.
+    """
+    iris, merged = state.iris, state.manager.merged
+    commits = -1 if kb is None else kb.writer.commits
+    if commits != state.pending_commit:
+        state.pending_links.clear()
+        state.pending_commit = commits
+    if merged and kb is not None:
+        for gone, keep in sorted(merged.items()):
+            rows = kb.select(load_query("kb", "object_detection_links"), {"graph": NamedNode(iris.graph), "object": NamedNode(iris.object(gone))})
+            keys = {iris.detection_key(str(row["detection"])) for row in rows} | set(state.pending_links.pop(gone, ()))
+            for robot, seq, index in sorted(keys):
+                changes.delete(iris.graph, [mapping.detection_link_statement(iris, robot, seq, index, gone, None)])
+                changes.insert(iris.graph, [mapping.detection_link_statement(iris, robot, seq, index, keep, None)])
+            state.pending_links.setdefault(keep, []).extend(sorted(keys))
+    lines: list[str] = []
+    pending = state.pending_links
+    for record in records:
+        if record.object_number is not None:
+            if record.object_number in merged:
+                record = replace(record, object_number=merged[record.object_number])
+            pending.setdefault(record.object_number, []).append((record.robot, record.seq, record.index))  # type: ignore[arg-type]
+        lines.extend(mapping.detection_statements(iris, record))
+    changes.append(iris.graph, lines)

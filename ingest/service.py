@@ -10,18 +10,19 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from concurrent.futures import Future
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TypeVar
 
 from pyoxigraph import NamedNode
 
 from ingest.events import ChangeEvent, ChangeFeed
-from ingest.layout import LayoutIn, layout_record
+from ingest.fusion import FusionContext
+from ingest.layout import LayoutIn, SettingsIn, layout_record
 from ingest.map_state import MapState
 from ingest.observation import REMOVED
 from ingest.parse import IngestMessage, Rejected
 from ingest.pipeline import BatchRejected, BatchReport, apply_batch
-from ingest.rooms import RoomLocator
+from ingest.refuse import RefuseReport, refuse_map
 from kb import maps, mapping
 from kb import vocabulary as v
 from kb.changes import ChangeSet
@@ -50,9 +51,13 @@ class Ingestion:
         self.kb = kb
         self.objects = load_vocabulary(kb, v.OBJECT)
         self.room_categories = load_vocabulary(kb, v.ROOM)
+        self.fusion = FusionContext.load(kb, self.objects)
+        """The confusion model and constants of the default fusion, shared by every map."""
         self._states: dict[str, MapState] = {}
         self.changes = ChangeFeed()
         """Subscribe here to hear of every committed change (see `ingest.events`)."""
+        self.invalidation_listeners: list[Callable[[str | None], None]] = []
+        """Called (in the writer thread) with the map id, or None for all maps, whenever `invalidate` is."""
 
     # ---------------------------------------------------------------- maps
     def put_map(self, map_id: str, layout: LayoutIn) -> Future[PutResult]:
@@ -75,10 +80,8 @@ class Ingestion:
                 return PutResult(True, len(record.rooms), len(record.doors))
             maps.replace_layout(self.kb, changes, iris, record, settings)
             state = self._state(map_id)
-            state.layout, state.settings = record, settings
-            state.manager.settings = settings
             state.manager.touched.clear()
-            state.manager.relocate(RoomLocator(record))
+            state.change(settings, record)
             for number in state.manager.touched:
                 obj = state.manager.objects[number]
                 changes.replace(iris.graph, iris.object(number), mapping.object_statements(iris, obj))
@@ -117,7 +120,7 @@ class Ingestion:
         def job(changes: ChangeSet) -> BatchReport:
             state = self._state(map_id)
             try:
-                return apply_batch(state, self.objects, messages, changes, rejected=rejected, partial=partial)
+                return apply_batch(state, self.objects, messages, changes, rejected=rejected, partial=partial, kb=self.kb)
             except BatchRejected:
                 raise
             except BaseException:
@@ -153,10 +156,51 @@ class Ingestion:
 
         return self._submit(job, map_id, lambda r: ChangeEvent(map_id, "object-removed", frozenset({r.number})))
 
+    def put_settings(self, map_id: str, settings: SettingsIn) -> Future[MapSettings]:
+        """Replace a map's object-manager settings; later detections are filtered and fused with them.
+
+        Raises (through the future or at once):
+            InvalidInput: an invalid map id. NotFound: no such map.
+        """
+        validate_map_id(map_id)
+        record = settings.to_record()
+
+        def job(changes: ChangeSet) -> MapSettings:
+            state = self._state(map_id)
+            changes.replace(state.iris.graph, state.iris.settings, mapping.settings_statements(state.iris, record))
+            state.manager.touched.clear()
+            state.change(record)
+            for number in state.manager.touched:
+                obj = state.manager.objects[number]
+                changes.replace(state.iris.graph, state.iris.object(number), mapping.object_statements(state.iris, obj))
+            return record
+
+        return self._submit(job, map_id, lambda _: ChangeEvent(map_id, "settings"))
+
+    def refuse(self, map_id: str, mode: str | None = None) -> Future[RefuseReport]:
+        """Rebuild a map's objects from its stored detections, with its settings or in `mode` (see `ingest.refuse`).
+
+        Raises (through the future or at once):
+            InvalidInput: an invalid map id or mode. NotFound: no such map.
+        """
+        validate_map_id(map_id)
+
+        def job(changes: ChangeSet) -> RefuseReport:
+            return refuse_map(self.kb, self._state(map_id), changes, mode)
+
+        # A re-fusion follows a change of settings, and listeners treat it as one (the page reloads the map).
+        return self._submit(job, map_id, lambda _: ChangeEvent(map_id, "settings"))
+
     # ---------------------------------------------------------------- plumbing
     def _submit(self, job: Callable[[ChangeSet], T], map_id: str, event: Callable[[T], ChangeEvent]) -> Future[T]:
         """Queue a job; once it is committed, publish its change event, then resolve its future."""
-        inner = self.kb.writer.submit(job, rollback=lambda: self._forget(map_id))
+        recorded: list[ChangeSet] = []
+
+        def recording(changes: ChangeSet) -> T:
+            recorded.append(changes)
+            return job(changes)
+
+        inner = self.kb.writer.submit(recording, rollback=lambda: self._forget(map_id))
         outer: Future[T] = Future()
 
         def done(future: Future[T]) -> None:
@@ -165,7 +209,7 @@ class Ingestion:
                 outer.set_exception(error)
                 return
             result = future.result()
-            self.changes.publish(event(result))
+            self.changes.publish(replace(event(result), changes=recorded[0] if recorded else None))
             outer.set_result(result)
 
         inner.add_done_callback(done)
@@ -175,8 +219,22 @@ class Ingestion:
     def _state(self, map_id: str) -> MapState:
         state = self._states.get(map_id)
         if state is None:
-            state = self._states[map_id] = MapState.load(self.kb, map_id)
+            state = self._states[map_id] = MapState.load(self.kb, map_id, self.fusion)
         return state
+
+    def invalidate(self, map_id: str | None = None) -> None:
+        """Forget the in-memory state of `map_id` (of every map when None): the next job reloads it from the store.
+
+        For raw writes to map graphs (SPARQL updates, the graph store, imports). Call it from inside the write
+        job that makes the raw write (`ChangeSet.update`), so that it runs in the writer thread and the next
+        job, which runs after that commit, loads the new state.
+        """
+        if map_id is None:
+            self._states.clear()
+        else:
+            self._states.pop(map_id, None)
+        for listener in list(self.invalidation_listeners):
+            listener(map_id)
 
     def _forget(self, map_id: str) -> None:
         self._states.pop(map_id, None)

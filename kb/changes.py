@@ -24,6 +24,10 @@ class ChangeSet:
       transaction, before the transaction that commits the rest (see `kb.writer`).
 
     A subject is managed either by `replace` or by single statements, never both.
+
+    `update(sparql)` records a raw SPARQL update (the SPARQL endpoint's and the graph store's writes). Like a
+    graph drop it is committed on its own, after the jobs before it and before the jobs after it, so that a
+    job that runs after it sees its effect in the store.
     """
 
     deletes: dict[str, Statements] = field(default_factory=dict)
@@ -31,6 +35,7 @@ class ChangeSet:
     appends: dict[str, Statements] = field(default_factory=dict)
     replacements: dict[str, dict[str, list[str]]] = field(default_factory=dict)
     drops: list[str] = field(default_factory=list)
+    updates: list[str] = field(default_factory=list)
 
     def replace(self, graph: str, subject: str, statements: list[str]) -> None:
         """Make `statements` the only statements of `subject` in `graph` (none: remove the subject)."""
@@ -57,6 +62,10 @@ class ChangeSet:
     def drop_graph(self, graph: str) -> None:
         self.drops.append(graph)
 
+    def update(self, sparql: str) -> None:
+        """Run a SPARQL update, on its own, when the job commits (it must be valid: the job fails otherwise)."""
+        self.updates.append(sparql)
+
     def merge(self, later: ChangeSet) -> None:
         """Add the changes of a job that ran after this one, as if they were committed after it.
 
@@ -72,6 +81,7 @@ class ChangeSet:
         for graph, subjects in later.replacements.items():
             self.replacements.setdefault(graph, {}).update(subjects)
         self.drops.extend(later.drops)
+        self.updates.extend(later.updates)
 
     @property
     def append_count(self) -> int:
@@ -79,4 +89,4 @@ class ChangeSet:
 
     @property
     def is_empty(self) -> bool:
-        return not (self.drops or self.replacements or any(self.deletes.values()) or any(self.inserts.values()) or self.append_count)
+        return not (self.drops or self.updates or self.replacements or any(self.deletes.values()) or any(self.inserts.values()) or self.append_count)

@@ -41,3 +41,7 @@ class Unauthorized(VimanticError, PermissionError):
 
 class StoreUnavailable(VimanticError, OSError):
     """The store cannot be opened or written (locked by another process, disk full, closed)."""
+
+
+class QueryStopped(QueryTimeout):
+    """A query stopped by a limit other than its deadline (its worker's memory, a worker that died)."""

@@ -15,7 +15,8 @@ from urllib.parse import quote, unquote
 from kb.errors import InvalidInput
 from kb.vocabulary import MAP_BASE
 
-MAP_ID_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
+# \Z, not $: `$` also matches before a final newline, which would let "anto\n" through.
+MAP_ID_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}\Z")
 _NAME_FORBIDDEN = re.compile(r"[\x00-\x20\x7f]")
 
 

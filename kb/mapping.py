@@ -15,7 +15,9 @@ from kb import ntriples as nt
 from kb import vocabulary as v
 from kb.iris import MapIris
 from kb.records import (
+    PAPER,
     Box,
+    CameraRecord,
     DetectionRecord,
     DoorRecord,
     FrameRecord,
@@ -44,6 +46,12 @@ _SEQ = nt.iri(v.SEQ)
 _POSE = nt.iri(v.POSE)
 _RESULT_TIME = nt.iri(v.RESULT_TIME)
 _ATTRIBUTED = nt.iri(v.WAS_ATTRIBUTED_TO)
+_CAMERA = nt.iri(v.CAMERA)
+_ARRIVAL = nt.iri(v.ARRIVAL)
+_SHOWN = nt.iri(v.SHOWN)
+_EXISTENCE = nt.iri(v.EXISTENCE)
+_CATEGORIES = nt.iri(v.CATEGORY_DISTRIBUTION)
+_FUSION_STATE = nt.iri(v.FUSION_STATE)
 
 
 def pack_numbers(*values: float) -> str:
@@ -61,6 +69,45 @@ def unpack_pose(text: str) -> Pose:
     """The Pose of a `vm:pose` literal."""
     x, y, z, yaw = (float(t) for t in text.split())
     return Pose(x, y, z, yaw)
+
+
+def pack_camera(camera: CameraRecord) -> str:
+    """A `vm:camera` literal: yaw z hfov vfov min_range max_range."""
+    return pack_numbers(camera.yaw, camera.z, camera.hfov, camera.vfov, camera.min_range, camera.max_range)
+
+
+def unpack_camera(text: str) -> CameraRecord:
+    """The CameraRecord of a `vm:camera` literal."""
+    yaw, z, hfov, vfov, near, far = (float(t) for t in text.split())
+    return CameraRecord(yaw, z, hfov, vfov, near, far)
+
+
+def quantise_box(box: Box) -> Box:
+    """The box exactly as `vm:box` stores it (0.1 mm, 0.1 mrad), so that fusing it live and re-fusing it from the
+    store give the same result. `round` and the `.4f` formatting of `pack_numbers` both round correctly.
+
+    >>> quantise_box(Box(1.23456, 0.0, 0.0, 0.0, 0.1, 0.1, 0.1)).x
+    1.2346
+    """
+    return Box(
+        round(box.x, 4), round(box.y, 4), round(box.z, 4), round(box.yaw, 4), round(box.sx, 4), round(box.sy, 4), round(box.sz, 4)
+    )
+
+
+def quantise_pose(pose: Pose) -> Pose:
+    """The pose exactly as `vm:pose` stores it."""
+    return Pose(round(pose.x, 4), round(pose.y, 4), round(pose.z, 4), round(pose.yaw, 4))
+
+
+def quantise_camera(camera: CameraRecord) -> CameraRecord:
+    """The camera exactly as `vm:camera` stores it."""
+    return CameraRecord(*(round(value, 4) for value in (camera.yaw, camera.z, camera.hfov, camera.vfov, camera.min_range, camera.max_range)))
+
+
+def quantise_stamp(stamp: float) -> float:
+    """The time stamp exactly as an xsd:dateTime literal (microseconds) stores it."""
+    text = nt.datetime_from_stamp(stamp)
+    return nt.stamp_from_datetime(text[1 : text.index('"', 1)])
 
 
 # ---------------------------------------------------------------------------------------------- writing
@@ -83,12 +130,21 @@ def settings_statements(iris: MapIris, settings: MapSettings) -> list[str]:
         nt.triple(node, nt.iri(v.MAX_DISTANCE), nt.double(settings.max_distance)),
         nt.triple(node, nt.iri(v.MERGE_DISTANCE), nt.double(settings.merge_distance)),
         nt.triple(node, nt.iri(v.GAMMA), nt.integer(settings.gamma)),
-    ]
+        nt.triple(node, nt.iri(v.FUSION_MODE), nt.string(settings.mode)),
+        nt.triple(node, nt.iri(v.EXISTENCE_THRESHOLD), nt.double(settings.existence_threshold)),
+        nt.triple(node, nt.iri(v.FUSION_MIN_SCORE), nt.double(settings.fusion_min_score)),
+        nt.triple(node, nt.iri(v.FUSION_MAX_DISTANCE), nt.double(settings.fusion_max_distance)),
+        nt.triple(node, nt.iri(v.NEGATIVE_EVIDENCE), nt.boolean(settings.negative_evidence)),
+    ] + ([] if settings.camera is None else [nt.triple(node, _CAMERA, nt.string(pack_camera(settings.camera)))])
 
 
-def counter_statements(iris: MapIris, next_object: int) -> list[str]:
-    """The statement of the map's object counter (replaced as a whole)."""
-    return [nt.triple(nt.iri(iris.counters), nt.iri(v.NEXT_OBJECT), nt.integer(next_object))]
+def counter_statements(iris: MapIris, next_object: int, next_arrival: int | None = None) -> list[str]:
+    """The statements of the map's counters (replaced as a whole): the next object number, the next arrival."""
+    node = nt.iri(iris.counters)
+    lines = [nt.triple(node, nt.iri(v.NEXT_OBJECT), nt.integer(next_object))]
+    if next_arrival is not None:
+        lines.append(nt.triple(node, nt.iri(v.NEXT_ARRIVAL), nt.integer(next_arrival)))
+    return lines
 
 
 def layout_statements(iris: MapIris, layout: LayoutRecord) -> list[str]:
@@ -132,9 +188,16 @@ def object_statements(iris: MapIris, obj: ObjectRecord) -> list[str]:
         nt.triple(node, nt.iri(v.N_DETECTIONS), nt.integer(obj.detections)),
         nt.triple(node, nt.iri(v.FIRST_SEEN), nt.datetime_from_stamp(obj.first_seen)),
         nt.triple(node, nt.iri(v.LAST_SEEN), nt.datetime_from_stamp(obj.last_seen)),
+        nt.triple(node, _SHOWN, nt.boolean(obj.shown)),
     ]
     if obj.room is not None:
         lines.append(nt.triple(node, nt.iri(v.LOCATED_IN), nt.iri(iris.room(obj.room))))
+    if obj.existence is not None:
+        lines.append(nt.triple(node, _EXISTENCE, nt.double(obj.existence)))
+    if obj.categories is not None:
+        lines.append(nt.triple(node, _CATEGORIES, nt.string(json.dumps(obj.categories, separators=(",", ":")))))
+    if obj.state is not None:
+        lines.append(nt.triple(node, _FUSION_STATE, nt.string(obj.state)))
     return lines
 
 
@@ -149,6 +212,10 @@ def frame_statements(iris: MapIris, frame: FrameRecord) -> list[str]:
     if frame.pose is not None:
         p = frame.pose
         lines.append(nt.triple(node, _POSE, nt.string(pack_numbers(p.x, p.y, p.z, p.yaw))))
+    if frame.arrival is not None:
+        lines.append(nt.triple(node, _ARRIVAL, nt.integer(frame.arrival)))
+    if frame.camera is not None:
+        lines.append(nt.triple(node, _CAMERA, nt.string(pack_camera(frame.camera))))
     return lines
 
 
@@ -192,6 +259,8 @@ def robot_statements(iris: MapIris, robot: RobotRecord) -> list[str]:
         ]
     if robot.last_seen is not None:
         lines.append(nt.triple(node, nt.iri(v.LAST_SEEN), nt.datetime_from_stamp(robot.last_seen)))
+    if robot.camera is not None:
+        lines.append(nt.triple(node, _CAMERA, nt.string(pack_camera(robot.camera))))
     return lines
 
 
@@ -202,13 +271,29 @@ def scores_json(scores: dict[str, float] | None) -> str | None:
 
 # ---------------------------------------------------------------------------------------------- reading
 def settings_from_row(row: dict[str, object] | None) -> MapSettings:
+    """The settings of a `map_settings.rq` row. A map stored before fusion modes existed has no `vm:fusionMode`:
+    its objects were fused by the paper's rules, so it stays in paper mode."""
     if row is None:
         return MapSettings()
+    defaults = MapSettings()
+
+    def number(key: str, default: float) -> float:
+        value = row.get(key)  # type: ignore[union-attr]
+        return default if value is None else float(value)  # type: ignore[arg-type]
+
+    negative = row.get("negativeEvidence")
+    camera = row.get("camera")
     return MapSettings(
         min_score=float(row["minScore"]),  # type: ignore[arg-type]
         max_distance=float(row["maxDistance"]),  # type: ignore[arg-type]
         merge_distance=float(row["mergeDistance"]),  # type: ignore[arg-type]
         gamma=int(row["gamma"]),  # type: ignore[call-overload]
+        mode=PAPER if row.get("mode") is None else str(row["mode"]),
+        existence_threshold=number("existenceThreshold", defaults.existence_threshold),
+        fusion_min_score=number("fusionMinScore", defaults.fusion_min_score),
+        fusion_max_distance=number("fusionMaxDistance", defaults.fusion_max_distance),
+        negative_evidence=defaults.negative_evidence if negative is None else _flag(negative),
+        camera=None if camera is None else unpack_camera(str(camera)),
     )
 
 
@@ -233,4 +318,13 @@ def object_from_row(iris: MapIris, row: dict[str, object]) -> ObjectRecord:
         first_seen=nt.stamp_from_datetime(str(row["firstSeen"])),
         last_seen=nt.stamp_from_datetime(str(row["lastSeen"])),
         room=iris.room_id(str(room)) if room else None,
+        shown=_flag(row.get("shown")),
+        existence=None if row.get("existence") is None else float(row["existence"]),  # type: ignore[arg-type]
+        categories=None if row.get("categories") is None else json.loads(str(row["categories"])),
+        state=None if row.get("state") is None else str(row["state"]),
     )
+
+
+def _flag(value: object) -> bool:
+    """An xsd:boolean as `kb.store.python_value` reads it back (a bool; its lexical form from other readers)."""
+    return value is True or str(value) in ("true", "1")

@@ -49,7 +49,8 @@ def read_robots(kb: KnowledgeBase, iris: MapIris) -> list[RobotRecord]:
     for r in kb.select_named("kb", "map_robots", _graph(iris)):
         pose = None if r["x"] is None else Pose(float(r["x"]), float(r["y"]), float(r["z"]), float(r["yaw"]))
         last_seen = None if r["lastSeen"] is None else mapping.nt.stamp_from_datetime(str(r["lastSeen"]))
-        robots.append(RobotRecord(name=str(r["name"]), pose=pose, last_seen=last_seen))
+        camera = None if r.get("camera") is None else mapping.unpack_camera(str(r["camera"]))
+        robots.append(RobotRecord(name=str(r["name"]), pose=pose, last_seen=last_seen, camera=camera))
     return robots
 
 
@@ -65,6 +66,12 @@ def read_seen_seqs(kb: KnowledgeBase, iris: MapIris) -> dict[str, set[int]]:
 
 def read_next_object(kb: KnowledgeBase, iris: MapIris) -> int:
     rows = kb.select_named("kb", "map_next_object", _graph(iris))
+    return int(rows[0]["next"]) if rows else 1
+
+
+def read_next_arrival(kb: KnowledgeBase, iris: MapIris) -> int:
+    """The arrival number the map's next detections frame gets (1 for a map that has had none)."""
+    rows = kb.select_named("kb", "map_next_arrival", _graph(iris))
     return int(rows[0]["next"]) if rows else 1
 
 

@@ -17,13 +17,15 @@ from functools import lru_cache
 from pyoxigraph import Literal
 
 from kb.errors import InvalidInput
-from kb.vocabulary import XSD_DATETIME, XSD_DOUBLE, XSD_INTEGER
+from kb.vocabulary import XSD_BOOLEAN, XSD_DATETIME, XSD_DOUBLE, XSD_INTEGER
 
 # N-Triples IRIREF excludes these characters (RDF 1.1 N-Triples §6.4).
 _IRI_FORBIDDEN = re.compile(r'[\x00-\x20<>"{}|^`\\]')
 _DOUBLE = f"^^<{XSD_DOUBLE}>"
 _INTEGER = f"^^<{XSD_INTEGER}>"
 _DATETIME = f"^^<{XSD_DATETIME}>"
+_TRUE = f'"true"^^<{XSD_BOOLEAN}>'
+_FALSE = f'"false"^^<{XSD_BOOLEAN}>'
 
 
 @lru_cache(maxsize=65536)
@@ -48,6 +50,15 @@ def double(value: float) -> str:
     if not math.isfinite(value):
         raise InvalidInput(f"expected a finite number, got {value!r}")
     return f'"{value!r}"{_DOUBLE}'
+
+
+def boolean(value: bool) -> str:
+    """An xsd:boolean literal.
+
+    >>> boolean(True)
+    '"true"^^<http://www.w3.org/2001/XMLSchema#boolean>'
+    """
+    return _TRUE if value else _FALSE
 
 
 def integer(value: int) -> str:

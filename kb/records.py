@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Final
 
 
 @dataclass(frozen=True, slots=True)
@@ -29,13 +30,47 @@ class Box:
 
 
 @dataclass(frozen=True, slots=True)
+class CameraRecord:
+    """A robot's camera: its mount (yaw offset from the robot's heading, height) and what it sees (fields of view
+    in radians, depth range in metres). The defaults are the v1 message's (a typical RGB-D camera)."""
+
+    yaw: float = 0.0
+    z: float = 1.0
+    hfov: float = 1.01
+    vfov: float = 0.79
+    min_range: float = 0.45
+    max_range: float = 4.5
+
+
+PAPER: Final = "paper"
+DEFAULT: Final = "default"
+FUSION_MODES: Final = (DEFAULT, PAPER)
+
+
+@dataclass(frozen=True, slots=True)
 class MapSettings:
-    """The object manager's thresholds for one map; the defaults are the paper's Table 2."""
+    """The object manager's settings for one map.
+
+    `mode` picks the object manager: "default" (label distributions, association under position noise, existence
+    from positive and negative evidence; see `ingest.fusion`) or "paper" (the paper's rules, `ingest.object_manager`).
+    The first four are the paper's Table 2 and rule the paper mode; the others rule the default mode.
+    """
 
     min_score: float = 0.8
     max_distance: float = 2.0
     merge_distance: float = 0.1
     gamma: int = 2
+    mode: str = DEFAULT
+    existence_threshold: float = 0.8
+    """Default mode: an object shows once the probability that it exists reaches this."""
+    fusion_min_score: float = 0.4
+    """Default mode: detections scored below this are recorded but not fused ("low-score")."""
+    fusion_max_distance: float = 4.0
+    """Default mode: detections farther than this from the robot are recorded but not fused ("too-far")."""
+    negative_evidence: bool = True
+    """Default mode: a look that should have seen an object and did not lowers its existence."""
+    camera: CameraRecord | None = None
+    """The camera of robots that never sent one (None: no negative evidence from such robots)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,6 +105,14 @@ class ObjectRecord:
     first_seen: float
     last_seen: float
     room: str | None = None
+    shown: bool = False
+    """Whether the map shows it: paper mode, detections >= γ; default mode, existence >= the threshold."""
+    existence: float | None = None
+    """Default mode: the probability that the object exists."""
+    categories: dict[str, float] | None = None
+    """Default mode: the most probable classes (class IRI -> posterior probability)."""
+    state: str | None = None
+    """Default mode: the fusion state (JSON), so that fusion resumes exactly where it was after a reload."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,6 +123,10 @@ class FrameRecord:
     seq: int
     stamp: float
     pose: Pose | None
+    arrival: int | None = None
+    """Detections frames: the order in which the map received them (re-fusion replays them in this order)."""
+    camera: CameraRecord | None = None
+    """Detections frames: the camera that looked, when known (for negative evidence)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -104,3 +151,5 @@ class RobotRecord:
     pose: Pose | None = None
     last_seen: float | None = None
     extra: dict[str, object] = field(default_factory=dict)
+    camera: CameraRecord | None = None
+    """The camera the robot last sent (used for its messages that carry none)."""

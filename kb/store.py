@@ -45,9 +45,11 @@ class KnowledgeBase:
     >>> kb.close()
     """
 
-    def __init__(self, store: Store, path: Path | None) -> None:
+    def __init__(self, store: Store, path: Path | None, remote_url: str | None = None) -> None:
         self.store = store
         self.path = path
+        self.remote_url = remote_url
+        """The query endpoint of a remote store (`KnowledgeBase.remote`), None for an embedded one."""
         self.writer = Writer(store)
         self._closed = False
 
@@ -74,6 +76,32 @@ class KnowledgeBase:
                 raise StoreUnavailable(f"cannot open the store at {path}: {error}") from error
         _load_tbox(store)
         return cls(store, path)
+
+    @classmethod
+    def remote(cls, url: str, *, update_url: str | None = None, graph_store_url: str | None = None, timeout: float = 60.0) -> KnowledgeBase:
+        """Keep the maps in a remote SPARQL 1.1 store (see `kb.remote`) instead of an embedded one.
+
+        `url` is an Oxigraph server's base URL (its /query, /update and /store endpoints), or, with
+        `update_url`, any store's query endpoint.
+
+        Raises:
+            StoreUnavailable: the store cannot be reached or refuses the T-box.
+        """
+        from kb.remote import RemoteStore
+
+        if update_url is None:
+            remote = RemoteStore.oxigraph(url, timeout=timeout)
+        else:
+            remote = RemoteStore(url, update_url, graph_store_url, timeout=timeout)
+        try:
+            _load_tbox(remote)  # type: ignore[arg-type]
+        except SyntaxError as error:
+            remote.close()
+            raise StoreUnavailable(f"the remote store at {url} refused the T-box: {error}") from error
+        except StoreUnavailable:
+            remote.close()
+            raise
+        return cls(remote, None, remote.query_url)  # type: ignore[arg-type]
 
     # ------------------------------------------------------------------ reads
     def query(
@@ -126,6 +154,8 @@ class KnowledgeBase:
         self.writer.close()
         if self.path is not None:
             self.store.flush()
+        if self.remote_url is not None:
+            self.store.close()  # type: ignore[attr-defined]
         del self.store
 
 

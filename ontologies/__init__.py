@@ -4,7 +4,7 @@ from importlib.resources import files
 from importlib.resources.abc import Traversable
 
 
-TBOX_FILES: tuple[str, ...] = ("vimantic.ttl",)
+TBOX_FILES: tuple[str, ...] = ("vimantic.ttl", "rooms.ttl", "priors.ttl", "tasks.ttl", "functions.ttl", "confusions.ttl")
 """The Turtle files loaded into the ontology graph of every store, in order."""
 
 

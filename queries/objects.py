@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -11,9 +13,9 @@ from kb import maps, mapping
 from kb import vocabulary as v
 from kb.errors import InvalidInput, NotFound
 from kb.iris import MapIris
-from kb.ontology import Vocabulary
+from kb.ontology import Vocabulary, load_ancestors
 from kb.queryfiles import load_query
-from kb.records import Box
+from kb.records import Box, ObjectRecord
 from kb.store import KnowledgeBase
 
 
@@ -31,6 +33,12 @@ class ObjectView:
     first_seen: float
     last_seen: float
     room: str | None
+    shown: bool = True
+    """Whether the map shows it (paper mode: detections >= γ; default mode: existence >= the map's threshold)."""
+    existence: float | None = None
+    """Default mode: the probability that it exists."""
+    categories: dict[str, float] | None = None
+    """Default mode: its most probable categories (labels) with their posterior probabilities."""
 
 
 def resolve_category(vocabulary: Vocabulary, category: str | None) -> str:
@@ -65,7 +73,25 @@ def object_view(iris: MapIris, vocabulary: Vocabulary, row: dict[str, Any]) -> O
         first_seen=mapping.nt.stamp_from_datetime(str(row["firstSeen"])),
         last_seen=mapping.nt.stamp_from_datetime(str(row["lastSeen"])),
         room=None if row["roomLabel"] is None else str(row["roomLabel"]),
+        shown=row.get("shown") is True,
+        existence=None if row.get("existence") is None else float(row["existence"]),
+        categories=_categories(vocabulary, row.get("categories")),
     )
+
+
+def _categories(vocabulary: Vocabulary, text: object) -> dict[str, float] | None:
+    """A `vm:categoryDistribution` (class IRI -> probability JSON) with the classes' labels."""
+    if text is None:
+        return None
+    return {vocabulary.label(class_iri): float(p) for class_iri, p in json.loads(str(text)).items()}
+
+
+def shown_bindings(min_detections: int | None) -> dict[str, Literal]:
+    """The bindings that choose which objects the object queries return: the shown ones when `min_detections` is
+    None, else every object with at least `min_detections` detections, shown or not."""
+    if min_detections is None:
+        return {"minDetections": Literal(1), "onlyShown": Literal(True)}
+    return {"minDetections": Literal(int(min_detections)), "onlyShown": Literal(False)}
 
 
 def list_objects(
@@ -78,19 +104,18 @@ def list_objects(
     min_detections: int | None = None,
     min_score: float = 0.0,
 ) -> list[ObjectView]:
-    """The map's objects of `category` (and its subclasses) in `room`, shown at `min_detections` (default γ).
+    """The map's objects of `category` (and its subclasses) in `room`: those it shows, or, with `min_detections`,
+    every object with at least that many detections (shown or not).
 
     Raises:
         NotFound: no such map. InvalidInput: an unknown category.
     """
     iris = require_map(kb, map_id)
-    if min_detections is None:
-        min_detections = maps.read_settings(kb, iris).gamma
     bindings: dict[str, NamedNode | Literal] = {
         "graph": NamedNode(iris.graph),
         "class": NamedNode(resolve_category(vocabulary, category)),
-        "minDetections": Literal(int(min_detections)),
         "minScore": Literal(float(min_score)),
+        **shown_bindings(min_detections),
     }
     name = "objects"
     if room is not None:
@@ -98,6 +123,56 @@ def list_objects(
         name = "objects_in_room"
     rows = kb.select(load_query("queries", name), bindings)
     return sorted((object_view(iris, vocabulary, r) for r in rows), key=lambda o: o.id)
+
+
+def record_views(
+    kb: KnowledgeBase,
+    vocabulary: Vocabulary,
+    map_id: str,
+    records: Iterable[ObjectRecord],
+    *,
+    category: str | None = None,
+    room: str | None = None,
+    min_detections: int | None = None,
+    min_score: float = 0.0,
+) -> list[ObjectView]:
+    """`list_objects` over object records held in memory (a map as it was at some time, see `ingest.refuse`) rather
+    than over the store: the same filters, the same views.
+
+    Raises:
+        NotFound: no such map. InvalidInput: an unknown category.
+    """
+    iris = require_map(kb, map_id)
+    class_iri = resolve_category(vocabulary, category)
+    ancestors = load_ancestors(kb)
+    views = []
+    for record in records:
+        if class_iri not in ancestors.get(record.class_iri, frozenset({record.class_iri})):
+            continue
+        if room is not None and record.room != room:
+            continue
+        if (not record.shown) if min_detections is None else record.detections < min_detections:
+            continue
+        if record.score < min_score:
+            continue
+        views.append(
+            ObjectView(
+                id=record.number,
+                iri=iris.object(record.number),
+                category=vocabulary.label(record.class_iri),
+                class_iri=record.class_iri,
+                box=record.box,
+                score=record.score,
+                detections=record.detections,
+                first_seen=record.first_seen,
+                last_seen=record.last_seen,
+                room=record.room,
+                shown=record.shown,
+                existence=record.existence,
+                categories=None if record.categories is None else {vocabulary.label(c): p for c, p in record.categories.items()},
+            )
+        )
+    return sorted(views, key=lambda o: o.id)
 
 
 def map_summary(kb: KnowledgeBase, map_id: str) -> dict[str, int]:

@@ -25,6 +25,24 @@ class Settings:
     max_body_bytes: int = DEFAULT_MAX_BODY
     query_timeout: float = 10.0
     query_row_limit: int = 100_000
+    query_workers: int = 2
+    """Worker processes for client SPARQL queries over an on-disk store (queries that may run at once)."""
+    query_memory_mb: int = 4096
+    """Address-space limit of each query worker; a query needing more is stopped."""
+    protect_reads: bool = False
+    """Reads need the bearer token too (every route but /healthz)."""
+    cors_origins: tuple[str, ...] = ()
+    """Origins allowed to call the API from a browser; none (CORS off) unless configured."""
+    store_url: str | None = None
+    """A remote SPARQL 1.1 store (an Oxigraph server's base URL) holding the maps instead of `data_dir`."""
+    ws_max_frame_bytes: int = 1024 * 1024
+    """The largest websocket frame (one v1 message) a robot may send; a bigger one closes with 1009."""
+    ws_max_in_flight: int = 64
+    """Unacknowledged messages per robot websocket; at this many the server stops reading (TCP backpressure)."""
+    ws_max_rate: float = 2000.0
+    """Messages per second a robot websocket may send on average (token bucket); past it, close 1008."""
+    ws_burst: int = 2000
+    """Messages a robot websocket may send at once above `ws_max_rate` (the token bucket's size)."""
 
     @classmethod
     def from_environment(cls, token_file: Path | None = None, **overrides: object) -> Settings:

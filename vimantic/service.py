@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ingest import Ingestion
 from kb import KnowledgeBase
 from kb.maps import list_maps
 from kb.ontology import Vocabulary
 from vimantic.fleet import Fleet
+
+if TYPE_CHECKING:
+    from reasoning import LiveReasoning
 
 
 class Service:
@@ -24,6 +28,9 @@ class Service:
         self.ingestion = Ingestion(kb)
         self.fleet = Fleet()
         """Live robot connections (see `vimantic.fleet`)."""
+        self.reasoning: LiveReasoning | None = None
+        """Keeps every map's inferred graph (OWL 2 RL closure, room categories) in step with its changes, once the
+        HTTP app runs (`vimantic.api.rooms.lifespan` attaches it); None for a service used without the app."""
 
     @classmethod
     def open(cls, data_dir: Path | None) -> Service:
@@ -38,6 +45,8 @@ class Service:
         return list_maps(self.kb)
 
     def close(self) -> None:
+        if self.reasoning is not None:
+            self.reasoning.close()
         self.kb.close()
 
     def __enter__(self) -> Service:

@@ -33,7 +33,7 @@ def test_robot_frame_detections_are_placed_with_the_robot_pose(kb: KnowledgeBase
     send(ingestion, detections_message(1, detection(x=1.0, y=0.5), pose=(2.0, 1.0, math.pi / 2)))
     (obj,) = objects(kb)
     assert (obj.box.x, obj.box.y) == pytest.approx((1.5, 2.0))
-    assert obj.box.yaw == pytest.approx(math.pi / 2)
+    assert obj.box.yaw == pytest.approx(math.pi / 2, abs=1e-4)  # stored at 0.1 mrad
 
 
 def test_map_frame_detections_are_not_transformed(kb: KnowledgeBase, ingestion: Ingestion) -> None:
@@ -84,7 +84,7 @@ def test_one_invalid_message_refuses_the_whole_batch_unless_partial(kb: Knowledg
 
 
 def test_every_detection_is_recorded_also_the_filtered_ones(kb: KnowledgeBase, ingestion: Ingestion) -> None:
-    report = send(ingestion, detections_message(1, detection(), detection(score=0.3), detection("umbrella"), detection(x=3.0)))
+    report = send(ingestion, detections_message(1, detection(), detection(score=0.3), detection("umbrella"), detection(x=5.0)))
     assert report.detections == 4 and report.fused == 1
     assert report.filtered == {"low-score": 1, "unknown-category": 1, "too-far": 1}
     rows = kb.select(

@@ -12,9 +12,16 @@ from contextlib import AsyncExitStack, asynccontextmanager
 from fastapi import FastAPI
 
 from vimantic import __version__
-from vimantic.api import errors, health, ingest, maps, objects, sparql, tasks
+from vimantic.api import errors, health, ingest, maps, objects, plugins, sparql
+from vimantic.api import robots_ws
+from vimantic.api import robots, rosbridge
+from vimantic.api import events, grid_image, map_settings, web
+from vimantic.api import auth, export, graph_store
+from vimantic.api import rooms
+from vimantic.api import fusion
 from vimantic.api.limits import BodyLimit
 from vimantic.config import Settings
+from vimantic.plugins import discover as discover_plugins
 from vimantic.service import Service
 
 DESCRIPTION = """
@@ -23,7 +30,7 @@ localization, the service fuses them into objects in an Oxigraph store under an 
 task queries. Writes need `Authorization: Bearer <token>` when the service has a token.
 """
 
-ROUTE_MODULES = (health, maps, ingest, objects, tasks, sparql)
+ROUTE_MODULES = (health, maps, ingest, objects, plugins, sparql, robots_ws, map_settings, events, grid_image, web, rosbridge, robots, graph_store, export, rooms, fusion)
 
 
 def create_app(service: Service, settings: Settings) -> FastAPI:
@@ -43,5 +50,11 @@ def create_app(service: Service, settings: Settings) -> FastAPI:
     errors.install(app)
     for module in ROUTE_MODULES:
         app.include_router(module.router)
+    # Task plugins (entry-point group vimantic.plugins; vimantic's own tasks are plugins too).
+    app.state.plugins = discover_plugins()
+    for plugin in app.state.plugins:
+        for router in plugin.load_routers():
+            app.include_router(router)
     app.add_middleware(BodyLimit, max_bytes=settings.max_body_bytes)
+    auth.install(app, settings)  # read protection and CORS, when configured
     return app

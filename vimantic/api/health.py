@@ -14,11 +14,17 @@ router = APIRouter(tags=["service"])
 
 @router.get("/healthz", response_model=HealthOut, summary="Liveness and store status")
 def healthz(service: Service = Depends(get_service)) -> HealthOut:
-    path = service.kb.path
+    kb = service.kb
+    if kb.remote_url is not None:
+        store, where = "remote", kb.remote_url
+    elif kb.path is not None:
+        store, where = "disk", str(kb.path)
+    else:
+        store, where = "memory", None
     return HealthOut(
         status="ok",
-        store="memory" if path is None else "disk",
-        path=None if path is None else str(path),
+        store=store,
+        path=where,
         maps=len(service.maps()),
         version=__version__,
     )

@@ -56,9 +56,7 @@ def get_map(map_id: str = MapId, service: Service = Depends(get_service)) -> Map
     room_labels = service.ingestion.room_categories
     return MapOut(
         map=map_id,
-        settings=SettingsOut(
-            min_score=settings.min_score, max_distance=settings.max_distance, merge_distance=settings.merge_distance, gamma=settings.gamma
-        ),
+        settings=SettingsOut.of(settings),
         rooms=[
             RoomOut(id=r.id, polygon=list(r.polygon), category=None if r.category is None else room_labels.label(r.category))
             for r in layout.rooms

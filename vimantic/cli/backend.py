@@ -5,20 +5,22 @@ Both backends answer with the same JSON shapes as the HTTP API, so every command
 
 from __future__ import annotations
 
+import asyncio
 import json
 import time
 from pathlib import Path
 from typing import Any, Protocol
 
 import httpx
+from httpx import Response
 from pyoxigraph import NamedNode, QueryBoolean, QuerySolutions
 
 from ingest import LayoutIn, parse_body
 from kb.errors import InvalidInput, StoreUnavailable, VimanticError
 from kb.iris import MapIris
 from kb.vocabulary import ONTOLOGY_IRI
-from queries import find_object, list_objects
-from vimantic.api.models import FindObjectIn, FindObjectOut, IngestOut, ObjectOut, ObjectsOut, RejectedOut
+from queries import list_objects
+from vimantic.api.models import IngestOut, ObjectOut, ObjectsOut, RejectedOut
 from vimantic.api.sparql_results import ask_json, select_json
 from vimantic.config import default_data_dir
 from vimantic.service import Service
@@ -39,6 +41,7 @@ class Backend(Protocol):
     def objects(self, map_id: str, **filters: Any) -> dict[str, Any]: ...
     def find_object(self, map_id: str, body: dict[str, Any]) -> dict[str, Any]: ...
     def sparql(self, query: str, default_graphs: list[str]) -> dict[str, Any]: ...
+    def request(self, method: str, path: str, *, json: Any = None, params: dict[str, Any] | None = None, allow: set[int] | None = None) -> Response: ...
     def close(self) -> None: ...
 
 
@@ -50,6 +53,7 @@ class LocalBackend:
             self.service = Service.open(data_dir)
         except StoreUnavailable as error:
             raise CommandError(str(error)) from error
+        self._app: Any = None
 
     def map_exists(self, map_id: str) -> bool:
         return map_id in self.service.maps()
@@ -79,15 +83,23 @@ class LocalBackend:
         return ObjectsOut(map=map_id, count=len(views), objects=[ObjectOut.of(v) for v in views]).model_dump()
 
     def find_object(self, map_id: str, body: dict[str, Any]) -> dict[str, Any]:
-        def run() -> dict[str, Any]:
-            request = FindObjectIn.model_validate(body)
-            start = None if request.from_ is None else (request.from_.x, request.from_.y)
-            result = find_object(
-                self.service.kb, self.service.objects, map_id, request.category, robot=request.robot, start=start, limit=request.limit
-            )
-            return FindObjectOut.of(result).model_dump()
+        return self.request("POST", f"/maps/{map_id}/tasks/find-object", json=body).json()  # type: ignore[no-any-return]
 
-        return self._run(run)
+    def request(self, method: str, path: str, *, json: Any = None, params: dict[str, Any] | None = None, allow: set[int] | None = None) -> Response:
+        """Any route of the HTTP app (task plugins' routes included), run in-process on the embedded store."""
+        if self._app is None:
+            from vimantic.api.app import create_app
+            from vimantic.config import Settings
+
+            self._app = create_app(self.service, Settings())
+
+        async def call() -> Response:
+            # The app over httpx's ASGI transport: no network, no lifespan tasks; errors come back as answers.
+            transport = httpx.ASGITransport(app=self._app, raise_app_exceptions=False)
+            async with httpx.AsyncClient(transport=transport, base_url="http://embedded") as client:
+                return await client.request(method, path, json=json, params=params)
+
+        return _checked(asyncio.run(call()), "the embedded store", allow)
 
     def sparql(self, query: str, default_graphs: list[str]) -> dict[str, Any]:
         def run() -> dict[str, Any]:
@@ -146,6 +158,10 @@ class RemoteBackend:
         response = self._send("POST", "/sparql", params=params, content=query.encode(), headers={"Content-Type": "application/sparql-query"})
         return response.json()  # type: ignore[no-any-return]
 
+    def request(self, method: str, path: str, *, json: Any = None, params: dict[str, Any] | None = None, allow: set[int] | None = None) -> Response:
+        """Any route of the service."""
+        return self._send(method, path, allow=allow, json=json, params=params)
+
     def close(self) -> None:
         self.client.close()
 
@@ -154,13 +170,18 @@ class RemoteBackend:
             response = self.client.request(method, path, **options)
         except httpx.TransportError as error:
             raise CommandError(f"cannot reach the vimantic service at {self.url}: {error}") from error
-        if response.status_code >= 400 and response.status_code not in (allow or set()):
-            try:
-                message = response.json().get("error") or response.text
-            except ValueError:
-                message = response.text
-            raise CommandError(f"{self.url} answered {response.status_code}: {message}")
-        return response
+        return _checked(response, self.url, allow)
+
+
+def _checked(response: Response, where: str, allow: set[int] | None) -> Response:
+    """The response, or CommandError with the service's error message (statuses in `allow` pass)."""
+    if response.status_code >= 400 and response.status_code not in (allow or set()):
+        try:
+            message = response.json().get("error") or response.text
+        except ValueError:
+            message = response.text
+        raise CommandError(f"{where} answered {response.status_code}: {message}")
+    return response
 
 
 def open_backend(data: Path | None, server: str | None, token: str | None = None) -> Backend:

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import ipaddress
+import logging
 import signal
 import sys
 from pathlib import Path
 
 import typer
 
-from kb.errors import VimanticError
+from kb import KnowledgeBase
+from kb.errors import InvalidInput, VimanticError
 from vimantic.cli.output import console, errors
 from vimantic.config import Settings, default_data_dir
 from vimantic.server import uvicorn_server
@@ -23,19 +26,37 @@ def serve(
     max_body: int = typer.Option(8 * 1024 * 1024, "--max-body", min=1024, help="Largest request body, bytes."),
     query_timeout: float = typer.Option(10.0, "--query-timeout", min=0.01, help="Deadline of every SPARQL query, seconds."),
     log_level: str = typer.Option("info", "--log-level"),
+    store: str | None = typer.Option(
+        None, "--store", help="Keep the maps in a remote store instead of --data: an Oxigraph server's base URL (`oxigraph serve`)."
+    ),
+    store_update: str | None = typer.Option(
+        None, "--store-update", help="Any other SPARQL 1.1 store: its update endpoint (then --store is its query endpoint)."
+    ),
+    store_data: str | None = typer.Option(None, "--store-data", help="With --store-update: the store's Graph Store endpoint, for bulk loads."),
+    protect_reads: bool = typer.Option(False, "--protect-reads", help="Reads need the token too (all but /healthz)."),
+    cors_origin: list[str] = typer.Option([], "--cors-origin", help="An origin allowed to call the API from a browser (repeat); CORS is off without."),
+    query_row_limit: int = typer.Option(100_000, "--query-row-limit", min=1, help="Most rows (or triples) a SPARQL answer may have."),
+    query_workers: int = typer.Option(2, "--query-workers", min=1, help="SPARQL queries that may run at once (worker processes)."),
+    query_memory: int = typer.Option(4096, "--query-memory", min=0, help="Memory limit of each query worker, MiB (0: none)."),
 ) -> None:
     """Serve the vimantic API (OpenAPI docs at /docs)."""
     data_dir = data or default_data_dir()
     try:
         settings = Settings.from_environment(
-            token_file=token_file, data_dir=data_dir, host=host, port=port, max_body_bytes=max_body, query_timeout=query_timeout
+            token_file=token_file, data_dir=data_dir, host=host, port=port, max_body_bytes=max_body, query_timeout=query_timeout,
+            query_row_limit=query_row_limit, query_workers=query_workers, query_memory_mb=query_memory,
+            protect_reads=protect_reads, cors_origins=tuple(cors_origin), store_url=store,
         )
-        service = Service.open(data_dir)
+        check_exposure(settings)
+        if store is not None:
+            service = Service(KnowledgeBase.remote(store, update_url=store_update, graph_store_url=store_data))
+        else:
+            service = Service.open(data_dir)
     except VimanticError as error:
         errors.print(f"[red]error:[/red] {error}")
         raise typer.Exit(2) from error
     console.print(
-        f"vimantic serving store [bold]{data_dir}[/bold] on http://{host}:{port} "
+        f"vimantic serving store [bold]{store or data_dir}[/bold] on http://{host}:{port} "
         f"(writes {'need a token' if settings.token else 'open: no token configured'})"
     )
     # uvicorn shuts down gracefully on SIGINT/SIGTERM and then re-raises the signal with the handler it found;
@@ -48,3 +69,27 @@ def serve(
     finally:
         service.close()
         console.print("vimantic stopped; store closed")
+
+
+def check_exposure(settings: Settings) -> None:
+    """Warn when binding beyond loopback without a token; refuse read protection without one.
+
+    Raises:
+        InvalidInput: --protect-reads without a token.
+    """
+    if settings.protect_reads and settings.token is None:
+        raise InvalidInput("--protect-reads needs a token: set VIMANTIC_TOKEN or give --token-file")
+    if settings.token is None and not is_loopback(settings.host):
+        message = f"binding {settings.host} without a token: anyone who can reach this port can write and delete maps; give --token-file"
+        logging.getLogger(__name__).warning(message)
+        errors.print(f"[yellow]warning:[/yellow] {message}")
+
+
+def is_loopback(host: str) -> bool:
+    """Whether `host` names only this machine (127.0.0.0/8, ::1, localhost)."""
+    if host == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host.strip("[]")).is_loopback
+    except ValueError:
+        return False

@@ -28,7 +28,9 @@ def test_maps_are_created_listed_described_replaced_and_deleted(client: httpx.Cl
     assert client.get("/maps").json() == {"maps": ["anto"]}
     described = client.get("/maps/anto").json()
     assert [r["id"] for r in described["rooms"]] == ["corridor1", "kitchen1"]
-    assert described["settings"] == {"min_score": 0.8, "max_distance": 2.0, "merge_distance": 0.1, "gamma": 2}
+    paper_settings = {k: described["settings"][k] for k in ("min_score", "max_distance", "merge_distance", "gamma")}
+    assert paper_settings == {"min_score": 0.8, "max_distance": 2.0, "merge_distance": 0.1, "gamma": 2}
+    assert described["settings"]["mode"] == "default"
     replaced = client.put("/maps/anto", json={**TWO_ROOMS, "settings": {"gamma": 3}})
     assert replaced.status_code == 200 and replaced.json()["created"] is False
     assert client.get("/maps/anto").json()["settings"]["gamma"] == 3
@@ -59,6 +61,7 @@ def test_ndjson_bodies_and_resends_after_a_reconnect(client: httpx.Client) -> No
 
 
 def test_objects_filter_by_category_room_and_score(client: httpx.Client) -> None:
+    client.put("/maps/anto/settings", json={"mode": "paper"})  # min_score on the mean detection score, as the paper's
     client.post("/maps/anto/ingest", json=[detections_message(s, detection(), detection("chair", x=1.0, y=-0.5, score=0.85, size=(0.5, 0.5, 0.9))) for s in (1, 2)])
     assert {o["category"] for o in client.get("/maps/anto/objects").json()["objects"]} == {"bottle", "chair"}
     assert [o["category"] for o in client.get("/maps/anto/objects", params={"category": "furniture"}).json()["objects"]] == ["chair"]
@@ -77,6 +80,8 @@ def test_find_object_from_a_robot_and_from_a_point(client: httpx.Client) -> None
     assert [round(c["position"]["x"], 2) for c in answer["candidates"]] == [3.9, 1.5]
     assert answer["start"] == {"x": 4.5, "y": 1.0}
     assert answer["candidates"][0]["distance"] == pytest.approx(0.6)
+    # By path the kitchen bottle is reached through the door at (4, 1.5): |(4.5,1)-(4,1.5)| + |(4,1.5)-(3.9,1)|.
+    assert answer["via"] == "rooms" and answer["candidates"][0]["path_length"] == pytest.approx(0.5**0.5 + 0.26**0.5)
     from_point = client.post("/maps/anto/tasks/find-object", json={"category": "bottle", "from": {"x": 0, "y": 1}, "limit": 1}).json()
     assert [round(c["position"]["x"], 2) for c in from_point["candidates"]] == [1.5]
     none = client.post("/maps/anto/tasks/find-object", json={"category": "cup", "robot": "r1"}).json()

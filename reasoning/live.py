@@ -1,0 +1,317 @@
+"""Freshness: each map's inferred graph follows every committed change, incrementally.
+
+`LiveReasoning` listens to the ingestion's change feed. A change event (heard in the writer thread, right after a
+commit) carries the statements the job committed; the listener only notes them and queues one reasoning write job
+per map (a burst of events while one is pending joins it). The job, in the writer thread like every write:
+
+1. applies the noted changes to the map's in-memory mirror (`Materialization`): retracted statements go through
+   DRed, new ones through semi-naive evaluation;
+2. re-reads the evidence (objects, rooms, settings), recomputes the confirmed objects and the room model's
+   scores, and gives the difference to the same engine as materialised statements;
+3. records the output's difference in the inferred graph (one transaction), and the consistency report.
+
+A map is loaded (and its inferred graph rewritten whole) the first time it changes, after a failed job, and after
+a raw write to its graph (`Ingestion.invalidate`, through `invalidation_listeners`). A write is acknowledged when
+it is committed; its inferences follow in the next group (`settled()` waits for them).
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from collections import deque
+from concurrent.futures import Future
+from dataclasses import dataclass
+
+from typing import TYPE_CHECKING
+
+from kb import maps
+from kb.changes import ChangeSet
+from kb.iris import MapIris
+from kb.records import LayoutRecord
+from kb.store import KnowledgeBase
+from reasoning.closure import inferred_lines, posteriors_of, tbox_ancestors
+from reasoning.consistency import ConsistencyReport, check
+from reasoning.engine import Materialization
+from reasoning.evidence import read_evidence
+from reasoning.materialise import materialised_statements
+from reasoning.model import THRESHOLD
+from reasoning.priors import Priors, load_priors
+from reasoning.tbox import TBox, load_tbox
+from reasoning.terms import Triple3, canonical, graph_triples
+
+if TYPE_CHECKING:  # reasoning reads the ingestion's feed; it needs nothing else of the ingest layer
+    from ingest.events import ChangeEvent
+    from ingest.service import Ingestion
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class _LiveMap:
+    iris: MapIris
+    engine: Materialization
+    by_subject: dict[str, set[Triple3]]
+    """The map graph's statements by subject (the mirror), to retract a replaced subject's old statements."""
+    materialised: set[Triple3]
+    layout: LayoutRecord | None = None
+    """The map's layout as last read (it changes only with a layout event)."""
+
+
+class LiveReasoning:
+    """Keeps the inferred graph of every map of a store fresh; attach one per service.
+
+    >>> from ingest import Ingestion
+    >>> kb = KnowledgeBase.open(None)
+    >>> live = LiveReasoning(kb, Ingestion(kb))
+    >>> live.close(); kb.close()
+    """
+
+    def __init__(self, kb: KnowledgeBase, ingestion: Ingestion, *, threshold: float = THRESHOLD, min_interval: float = 0.25) -> None:
+        self.kb = kb
+        self.ingestion = ingestion
+        self.threshold = threshold
+        self.min_interval = min_interval
+        """Seconds between two reasoning jobs of one map while changes keep coming: the first change after a quiet
+        spell is reasoned over at once, a stream of changes at most this often, so that reasoning cannot take the
+        writer's time from ingestion under load."""
+        self._last_start: dict[str, float] = {}
+        self._maps: dict[str, _LiveMap] = {}
+        self._pending: dict[str, list[ChangeEvent | None]] = {}
+        self._scheduled: dict[str, Future[object]] = {}
+        self._reports: dict[str, ConsistencyReport] = {}
+        self._lock = threading.Lock()
+        self._tbox: TBox | None = None
+        self._priors: Priors | None = None
+        self._ancestors: dict[str, frozenset[str]] | None = None
+        self.job_seconds: deque[float] = deque(maxlen=1000)
+        """How long each reasoning job took (compute only, before its commit)."""
+        self.fresh_seconds: deque[float] = deque(maxlen=1000)
+        """For each reasoning job, from the commit it follows (the first, for a burst) to its own commit."""
+        self._unsubscribe = ingestion.changes.subscribe(self._heard)
+        ingestion.invalidation_listeners.append(self._invalidated)
+
+    def close(self) -> None:
+        """Stop following changes (queued jobs still run)."""
+        self._unsubscribe()
+        if self._invalidated in self.ingestion.invalidation_listeners:
+            self.ingestion.invalidation_listeners.remove(self._invalidated)
+
+    # --------------------------------------------------------------------------------------- public
+    @property
+    def tbox(self) -> TBox:
+        """The store's T-box, closed (loaded on first use)."""
+        if self._tbox is None:
+            self._tbox = load_tbox(self.kb)
+        return self._tbox
+
+    @property
+    def priors(self) -> Priors:
+        if self._priors is None:
+            self._priors = load_priors(self.kb)
+        return self._priors
+
+    def report(self, map_id: str) -> ConsistencyReport | None:
+        """The consistency report of the map's last reasoning job, if one ran."""
+        with self._lock:
+            return self._reports.get(map_id)
+
+    def refresh(self, map_id: str) -> Future[tuple[int, int]]:
+        """Rebuild a map's closure and inferred graph from the store; resolves, once committed, to the number of
+        statements of the map graph and of the inferred graph."""
+
+        def job(changes: ChangeSet) -> tuple[int, int]:
+            self._maps.pop(map_id, None)
+            self._pending.setdefault(map_id, []).append(None)
+            state = self._run(map_id, changes)
+            if state is None:
+                return 0, 0
+            return sum(len(ts) for ts in state.by_subject.values()), len(state.engine.current or ())
+
+        return self.kb.writer.submit(job, rollback=lambda: self._maps.pop(map_id, None))
+
+    def settled(self) -> Future[None]:
+        """Resolves once every reasoning job scheduled so far (queued, or waiting for `min_interval`) is committed."""
+        with self._lock:
+            waiting = list(self._scheduled.values())
+        done: Future[None] = Future()
+
+        def finish(_: object = None) -> None:
+            if all(f.done() for f in waiting) and not done.done():
+                # the writer runs jobs in order: an empty job after them commits after them
+                self.kb.writer.submit(lambda changes: None).add_done_callback(lambda _: done.done() or done.set_result(None))
+
+        if not waiting:
+            finish()
+        for future in waiting:
+            future.add_done_callback(finish)
+        return done
+
+    # --------------------------------------------------------------------------------------- writer thread
+    def _heard(self, event: ChangeEvent) -> None:
+        """Note a committed change and queue the map's reasoning job (unless one is pending: it takes this too)."""
+        if event.kind == "map-deleted":
+            self._maps.pop(event.map_id, None)
+            self._pending.pop(event.map_id, None)
+            with self._lock:
+                self._reports.pop(event.map_id, None)
+            return
+        self._pending.setdefault(event.map_id, []).append(event)
+        self._schedule(event.map_id)
+
+    def _invalidated(self, map_id: str | None) -> None:
+        targets = list(self._maps) if map_id is None else [map_id]
+        for target in targets:
+            self._maps.pop(target, None)
+            self._pending.setdefault(target, []).append(None)
+            self._schedule(target)
+
+    def _schedule(self, map_id: str) -> Future[object]:
+        """The map's pending reasoning job, queued unless one is pending already (bursts join it); queued at once
+        after a quiet spell, or `min_interval` after the map's last job otherwise."""
+        with self._lock:
+            pending = self._scheduled.get(map_id)
+            if pending is not None:
+                return pending
+            heard = time.perf_counter()
+            proxy: Future[object] = Future()
+            self._scheduled[map_id] = proxy
+            wait = self._last_start.get(map_id, float("-inf")) + self.min_interval - heard
+        proxy.add_done_callback(lambda _: self.fresh_seconds.append(time.perf_counter() - heard))
+
+        def submit() -> None:
+            try:
+                job = self.kb.writer.submit(lambda changes: self._run(map_id, changes), rollback=lambda: self._maps.pop(map_id, None))
+            except BaseException as error:  # noqa: BLE001 - the store closed while the timer waited
+                proxy.set_exception(error)
+                return
+            job.add_done_callback(lambda done: _chain(done, proxy))
+
+        if wait <= 0:
+            submit()
+        else:
+            timer = threading.Timer(wait, submit)
+            timer.daemon = True
+            timer.start()
+        return proxy
+
+    def _run(self, map_id: str, changes: ChangeSet) -> _LiveMap | None:
+        with self._lock:
+            self._scheduled.pop(map_id, None)
+        pending = self._pending.pop(map_id, [])
+        started = time.perf_counter()
+        self._last_start[map_id] = started
+        try:
+            if not maps.map_exists(self.kb, map_id):
+                self._maps.pop(map_id, None)
+                return None
+            state = self._maps.get(map_id)
+            iris = MapIris.of(map_id)
+            sets = [None if e is None else e.changes for e in pending]
+            if state is None or any(c is None or c.drops or getattr(c, "updates", None) for c in sets):
+                state = self._load(iris)
+                changes.drop_graph(iris.inferred)
+                changes.insert(iris.inferred, inferred_lines(state.engine.track()))
+            else:
+                removed, added = _apply(state, sets)
+                # Confirmed objects and room scores depend on objects, the layout and the settings only: a batch
+                # of localizations, or of detections that changed no object, leaves them as they are.
+                if any(e is None or e.kind != "ingest" or e.objects for e in pending):
+                    if any(e is None or e.kind in ("layout", "map-created") for e in pending):
+                        state.layout = None
+                    m_out, m_in = self._rematerialise(state)
+                else:
+                    m_out, m_in = set(), set()
+                out_added, out_removed = state.engine.update(
+                    asserted_out=removed, asserted_in=added, materialised_out=m_out, materialised_in=m_in
+                )
+                if out_removed:
+                    changes.delete(iris.inferred, inferred_lines(out_removed))
+                if out_added:
+                    changes.insert(iris.inferred, inferred_lines(out_added))
+            report = check(state.engine)
+            with self._lock:
+                self._reports[map_id] = report
+            self._maps[map_id] = state
+            return state
+        except Exception:
+            # A half-applied mirror is worse than none: the next job loads the map again.
+            self._maps.pop(map_id, None)
+            log.exception("reasoning over map %r failed; it will be reloaded", map_id)
+            raise
+        finally:
+            self.job_seconds.append(time.perf_counter() - started)
+
+    def _load(self, iris: MapIris) -> _LiveMap:
+        asserted = graph_triples(self.kb.store, iris.graph)
+        engine = Materialization(self.tbox.schema, self.tbox.closure)
+        state = _LiveMap(iris, engine, {}, set())
+        for t in asserted:
+            state.by_subject.setdefault(t[0], set()).add(t)
+        state.materialised = set(self._materialised(state))
+        engine.load(asserted, state.materialised)
+        return state
+
+    def _materialised(self, state: _LiveMap) -> list[Triple3]:
+        if state.layout is None:
+            state.layout = maps.read_layout(self.kb, state.iris)
+        evidence = read_evidence(self.kb, state.iris.map_id, state.layout)
+        if self._ancestors is None:
+            self._ancestors = tbox_ancestors(self.tbox)
+        posteriors = posteriors_of(evidence, self.priors, self._ancestors)
+        return materialised_statements(evidence, posteriors, self.threshold)
+
+    def _rematerialise(self, state: _LiveMap) -> tuple[set[Triple3], set[Triple3]]:
+        now = set(self._materialised(state))
+        gone, new = state.materialised - now, now - state.materialised
+        state.materialised = now
+        return gone, new
+
+
+def _chain(done: Future[object], proxy: Future[object]) -> None:
+    error = done.exception()
+    if error is not None:
+        proxy.set_exception(error)
+    else:
+        proxy.set_result(done.result())
+
+
+def _apply(state: _LiveMap, pending: list[ChangeSet | None]) -> tuple[set[Triple3], set[Triple3]]:
+    """Apply committed change sets, in order, to the mirror; returns the net (removed, added) statements."""
+    graph = state.iris.graph
+    by_subject = state.by_subject
+    removed: set[Triple3] = set()
+    added: set[Triple3] = set()
+
+    def take(t: Triple3) -> None:
+        held = by_subject.get(t[0])
+        if held is not None and t in held:
+            held.discard(t)
+            if t in added:
+                added.discard(t)
+            else:
+                removed.add(t)
+
+    def give(t: Triple3) -> None:
+        held = by_subject.setdefault(t[0], set())
+        if t not in held:
+            held.add(t)
+            if t in removed:
+                removed.discard(t)
+            else:
+                added.add(t)
+
+    for changes in pending:
+        assert changes is not None
+        # The writer's order within one change set: DELETE DATA, DELETE WHERE of replaced subjects, INSERT DATA.
+        for t in canonical(changes.deletes.get(graph, ())):
+            take(t)
+        replaced = changes.replacements.get(graph, {})
+        for subject in replaced:
+            for t in list(by_subject.get(f"<{subject}>", ())):
+                take(t)
+        lines = [*changes.inserts.get(graph, ()), *changes.appends.get(graph, ()), *(x for block in replaced.values() for x in block)]
+        for t in canonical(lines):
+            give(t)
+    return removed, added

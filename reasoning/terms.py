@@ -1,0 +1,118 @@
+"""Triples as the reasoner holds them: three N-Triples terms, exactly as Oxigraph serialises them.
+
+Oxigraph stores literal values, not their lexical forms ("1.0"^^xsd:double comes back as "1"^^xsd:double), so every
+statement the reasoner compares with the store goes through pyoxigraph once: terms read from the store already are
+in that form, and statements built elsewhere (ingest change sets, the room model's results) are parsed and
+re-serialised by `canonical`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Iterator
+
+import rdflib
+from pyoxigraph import BlankNode, Literal, NamedNode, Quad, RdfFormat, Store, Triple, parse
+
+from kb import vocabulary as v
+
+Triple3 = tuple[str, str, str]
+"""(subject, predicate, object) as N-Triples terms: "<iri>", "_:id" or a literal."""
+
+TYPE = f"<{v.TYPE}>"
+
+
+def term(node: NamedNode | BlankNode | Literal) -> str:
+    """The N-Triples form of a pyoxigraph term."""
+    return str(node)
+
+
+def is_literal(text: str) -> bool:
+    return text.startswith('"')
+
+
+def line(t: Triple3) -> str:
+    """One N-Triples statement."""
+    return f"{t[0]} {t[1]} {t[2]} ."
+
+
+def from_pyoxigraph(triples: Iterable[Triple | Quad]) -> Iterator[Triple3]:
+    for t in triples:
+        yield str(t.subject), str(t.predicate), str(t.object)
+
+
+def canonical(lines: Iterable[str]) -> list[Triple3]:
+    """Parse N-Triples lines and return their triples in Oxigraph's serialisation.
+
+    >>> canonical(['<http://a> <http://p> "1.0"^^<http://www.w3.org/2001/XMLSchema#double> .'])
+    [('<http://a>', '<http://p>', '"1"^^<http://www.w3.org/2001/XMLSchema#double>')]
+    """
+    text = "\n".join(lines)
+    if not text:
+        return []
+    # A round trip through a scratch store, because Oxigraph canonicalises values when it stores them.
+    scratch = Store()
+    scratch.load(text, format=RdfFormat.N_TRIPLES)
+    return list(from_pyoxigraph(scratch))
+
+
+def graph_triples(store: Store, graph: str) -> list[Triple3]:
+    """Every statement of a named graph, as N-Triples terms."""
+    data = store.dump(format=RdfFormat.N_TRIPLES, from_graph=NamedNode(graph))
+    return parse_dump(data or b"")
+
+
+def parse_dump(data: bytes) -> list[Triple3]:
+    """The triples of an N-Triples document written by Oxigraph (one statement a line, single spaces)."""
+    triples: list[Triple3] = []
+    append = triples.append
+    for text in data.decode("utf-8").splitlines():
+        if text:
+            s, p, o = text[:-2].split(" ", 2)
+            append((s, p, o))
+    return triples
+
+
+# ------------------------------------------------------------------------------------------- rdflib bridge
+def to_rdflib(text: str) -> rdflib.term.Node:
+    """An rdflib term from its N-Triples form (blank nodes keep their labels)."""
+    if text.startswith("<"):
+        return rdflib.URIRef(text[1:-1])
+    if text.startswith("_:"):
+        return rdflib.BNode(text[2:])
+    parsed = next(parse(f"<urn:x:s> <urn:x:p> {text} .", format=RdfFormat.N_TRIPLES)).object
+    assert isinstance(parsed, Literal)
+    if parsed.language:
+        return rdflib.Literal(parsed.value, lang=parsed.language)
+    return rdflib.Literal(parsed.value, datatype=rdflib.URIRef(parsed.datatype.value))
+
+
+def from_rdflib(node: rdflib.term.Node) -> str:
+    """The N-Triples form, in Oxigraph's serialisation, of an rdflib term."""
+    if isinstance(node, rdflib.URIRef):
+        return str(NamedNode(str(node)))
+    if isinstance(node, rdflib.BNode):
+        return f"_:{node}"
+    assert isinstance(node, rdflib.Literal)
+    if node.language:
+        literal = Literal(str(node), language=node.language)
+    else:
+        literal = Literal(str(node), datatype=NamedNode(str(node.datatype or v.XSD_STRING)))
+    scratch = Store()
+    scratch.add(Quad(NamedNode("urn:x:s"), NamedNode("urn:x:p"), literal))
+    return str(next(iter(scratch)).object)
+
+
+def rdflib_graph(triples: Iterable[Triple3]) -> rdflib.Graph:
+    """An rdflib graph holding `triples` (literals converted once each)."""
+    graph = rdflib.Graph()
+    cache: dict[str, rdflib.term.Node] = {}
+
+    def node(text: str) -> rdflib.term.Node:
+        found = cache.get(text)
+        if found is None:
+            found = cache[text] = to_rdflib(text)
+        return found
+
+    for s, p, o in triples:
+        graph.add((node(s), node(p), node(o)))  # type: ignore[arg-type]
+    return graph

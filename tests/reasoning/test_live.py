@@ -1,0 +1,144 @@
+"""Freshness and retraction: after every committed change the inferred graph says what the map now entails."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+from pyoxigraph import NamedNode
+
+from ingest.layout import SettingsIn
+from kb import ntriples as nt
+from kb.changes import ChangeSet
+from kb.iris import MapIris
+from ingest.parse import parse_body
+from reasoning import LiveReasoning, reason_map
+from tests.helpers import detection, detections_message, ndjson
+from tests.reasoning.builders import new_map, see
+from vimantic.service import Service
+
+VM = "https://w3id.org/vimantic/ontology#"
+TYPE = "<http://www.w3.org/1999/02/22-rdf-syntax-ns#type>"
+
+
+@pytest.fixture
+def live(service: Service) -> Iterator[LiveReasoning]:
+    reasoner = LiveReasoning(service.kb, service.ingestion)
+    yield reasoner
+    reasoner.close()
+
+
+def inferred(service: Service, iris: MapIris) -> set[tuple[str, str, str]]:
+    graph = NamedNode(iris.inferred)
+    return {(str(q.subject), str(q.predicate), str(q.object)) for q in service.kb.store.quads_for_pattern(None, None, None, graph)}
+
+
+def has_type(service: Service, iris: MapIris, room: str, cls: str) -> bool:
+    return (f"<{iris.room(room)}>", TYPE, f"<{VM}{cls}>") in inferred(service, iris)
+
+
+def test_a_confirmed_toilet_makes_its_room_a_bathroom_in_the_inferred_graph(service: Service, live: LiveReasoning) -> None:
+    iris = new_map(service)
+    see(service, "home", "toilet", 3, start_seq=1)
+    live.settled().result()
+    assert has_type(service, iris, "bath", "Bathroom")
+    assert has_type(service, iris, "bath", "ContainsConfirmedToilet")
+    assert not has_type(service, iris, "bed", "Bathroom")
+    statements = inferred(service, iris)
+    score = f"<{iris.room('bath')}/score/Bathroom>"
+    assert (score, TYPE, f"<{VM}CategoryScore>") in statements
+    assert (score, f"<{VM}room>", f"<{iris.room('bath')}>") in statements
+    assert (f"<{iris.room('bath')}>", f"<{VM}inferredCategory>", f"<{VM}Bathroom>") in statements
+    assert (f"<{iris.object(1)}>", TYPE, f"<{VM}ConfirmedObject>") in statements
+    # The contract: no `x owl:sameAs x`, no literal subjects, no blank nodes.
+    assert all(s.startswith("<") and not o.startswith("_:") for s, _, o in statements)
+    assert not any(p.endswith("#sameAs>") for _, p, _ in statements)
+
+
+def test_one_detection_does_not_confirm_a_toilet(service: Service, live: LiveReasoning) -> None:
+    iris = new_map(service)
+    see(service, "home", "toilet", 1, start_seq=1)
+    live.settled().result()
+    assert not has_type(service, iris, "bath", "ContainsConfirmedToilet")
+    assert not has_type(service, iris, "bath", "Bathroom")
+
+
+def test_removing_the_only_toilet_of_a_bathroom_withdraws_bathroom(service: Service, live: LiveReasoning) -> None:
+    iris = new_map(service)
+    see(service, "home", "toilet", 4, start_seq=1)
+    live.settled().result()
+    assert has_type(service, iris, "bath", "Bathroom")
+    service.ingestion.delete_object("home", 1).result()
+    live.settled().result()
+    statements = inferred(service, iris)
+    assert not has_type(service, iris, "bath", "Bathroom")
+    assert not has_type(service, iris, "bath", "ContainsConfirmedToilet")
+    assert not any(iris.object(1) in s for s, _, _ in statements)
+    assert (f"<{iris.room('bath')}>", f"<{VM}inferredCategory>", f"<{VM}Bathroom>") not in statements
+
+
+def test_the_incrementally_kept_graph_equals_a_full_rebuild(service: Service, live: LiveReasoning) -> None:
+    iris = new_map(service)
+    seq = see(service, "home", "toilet", 3, start_seq=1)
+    seq = see(service, "home", "bed", 3, start_seq=seq)
+    seq = see(service, "home", "book", 2, start_seq=seq)
+    service.ingestion.delete_object("home", 3).result()
+    see(service, "home", "sink", 2, start_seq=seq)
+    live.settled().result()
+    assert inferred(service, iris) == reason_map(service.kb, "home").output()
+
+
+def test_raising_gamma_unconfirms_the_toilet(service: Service, live: LiveReasoning) -> None:
+    iris = new_map(service)
+    see(service, "home", "toilet", 3, start_seq=1)
+    live.settled().result()
+    assert has_type(service, iris, "bath", "ContainsConfirmedToilet")
+    service.ingestion.put_settings("home", SettingsIn(gamma=5)).result()
+    live.settled().result()
+    assert not has_type(service, iris, "bath", "ContainsConfirmedToilet")
+    assert inferred(service, iris) == reason_map(service.kb, "home").output()
+
+
+def test_a_burst_of_batches_is_reasoned_in_fewer_jobs(service: Service, live: LiveReasoning) -> None:
+    iris = new_map(service)
+    live.settled().result()
+    before = len(live.job_seconds)
+    # Submit without waiting, so that batches queue up behind each other in the writer.
+    futures = []
+    for seq in range(1, 41):
+        parsed, rejected = parse_body(ndjson(detections_message(seq, detection("book", 6.2, 0.5, 0.02, size=(0.18, 0.25, 0.03)), frame="map", pose=(5.7, 0.5, 0.0))))
+        futures.append(service.ingestion.ingest("home", parsed, rejected=rejected))
+    for future in futures:
+        future.result()
+    live.settled().result()
+    assert len(live.job_seconds) - before < 40
+    assert inferred(service, iris) == reason_map(service.kb, "home").output()
+
+
+def test_a_raw_write_to_the_map_graph_is_followed_after_invalidation(service: Service, live: LiveReasoning) -> None:
+    iris = new_map(service)
+    see(service, "home", "toilet", 3, start_seq=1)
+    live.settled().result()
+    thing = "urn:x:thing"
+
+    def raw(changes: ChangeSet) -> None:
+        changes.insert(iris.graph, [nt.triple(nt.iri(thing), nt.iri(VM + "locatedIn"), nt.iri(iris.room("bed")))])
+        service.ingestion.invalidate("home")
+
+    service.kb.writer.submit(raw).result()
+    live.settled().result()
+    assert (f"<{iris.room('bed')}>", f"<{VM}contains>", f"<{thing}>") in inferred(service, iris)
+
+
+def test_deleting_a_map_forgets_it_and_a_new_map_of_that_name_starts_afresh(service: Service, live: LiveReasoning) -> None:
+    iris = new_map(service)
+    see(service, "home", "toilet", 3, start_seq=1)
+    live.settled().result()
+    service.ingestion.delete_map("home").result()
+    live.settled().result()
+    assert inferred(service, iris) == set()
+    new_map(service)
+    see(service, "home", "bed", 2, start_seq=1)
+    live.settled().result()
+    assert has_type(service, iris, "bed", "Bedroom")
+    assert not has_type(service, iris, "bath", "Bathroom")
