@@ -7,6 +7,8 @@ graph needs only the layout; a map with neither measures straight lines. Every a
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -33,6 +35,35 @@ def read_layout(kb: KnowledgeBase, iris: MapIris, trace: Trace) -> LayoutRecord:
     return LayoutRecord(rooms=rooms, doors=doors)
 
 
+class RoomGraphCache:
+    """Room graphs by layout: building one costs milliseconds of shapely work, and a layout rarely changes.
+
+    Keyed by the layout's value (a frozen record), so a changed layout is simply another key; a room graph is never
+    changed once built (each query routes over a copy), so one may serve several threads.
+    """
+
+    def __init__(self, size: int = 32) -> None:
+        self.size = size
+        self._graphs: OrderedDict[LayoutRecord, RoomGraph] = OrderedDict()
+        self._lock = threading.Lock()
+
+    def get(self, layout: LayoutRecord) -> RoomGraph:
+        with self._lock:
+            graph = self._graphs.get(layout)
+            if graph is not None:
+                self._graphs.move_to_end(layout)
+                return graph
+        graph = RoomGraph(layout)
+        with self._lock:
+            self._graphs[layout] = graph
+            while len(self._graphs) > self.size:
+                self._graphs.popitem(last=False)
+        return graph
+
+
+ROOM_GRAPHS = RoomGraphCache()
+
+
 @dataclass
 class Navigator:
     """Path lengths in one map."""
@@ -44,7 +75,7 @@ class Navigator:
     @classmethod
     def load(cls, kb: KnowledgeBase, iris: MapIris, trace: Trace, robot_radius: float | None = None) -> Navigator:
         """The navigator of a stored map: its layout, and its grid inflated by `robot_radius` (default: the grid's own)."""
-        rooms = RoomGraph(read_layout(kb, iris, trace))
+        rooms = ROOM_GRAPHS.get(read_layout(kb, iris, trace))
         info = read_grid_info(kb, iris, trace)
         grid = None
         if info is not None:

@@ -163,11 +163,12 @@ class RoomGraph:
         source = ("start",)
         self._attach(graph, source, start)
         targets = []
+        starts = self.locate(start)
         for i, goal in enumerate(goals):
             target = ("goal", i)
             self._attach(graph, target, goal)
             # Two points of the same room that see each other are joined directly.
-            for room_id, anchor in self.locate(start):
+            for room_id, anchor in starts:
                 for goal_room, goal_anchor in self.locate(goal):
                     if goal_room == room_id and self.rooms[room_id].sees(anchor, goal_anchor):
                         weight = math.dist(start, anchor) + math.dist(anchor, goal_anchor) + math.dist(goal_anchor, goal)
