@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: venv demo test bench clean
+.PHONY: venv demo test fuzz bench quality clean
 
 venv: $(STAMP)
 
@@ -21,9 +21,17 @@ test: $(STAMP)
 	bash .ci/install-browser
 	$(BIN)/python -m pytest
 
+# Property and schema fuzzing at length (≥ 1,000 cases per property) and the long SIGKILL run; `make test` runs a few dozen.
+fuzz: $(STAMP)
+	$(BIN)/python -m pytest tests/fuzz -m fuzz --hypothesis-profile=fuzz
+
 bench: $(STAMP)
 	$(BIN)/pip install --quiet -e '.[test,bench]'
 	$(BIN)/python -m bench
+
+# Map quality of the paper's fusion and the default one on simulated houses (issue 11), every house listed.
+quality: $(STAMP)
+	$(BIN)/python -m bench.bench_quality
 
 clean:
 	rm -rf $(VENV) .demo build dist *.egg-info
