@@ -17,9 +17,12 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/vimantic demo --data .demo
 
+# Two workers (pytest-xdist), a test file per worker at a time: module fixtures are built once.
+TEST_WORKERS ?= 2
+
 test: $(STAMP)
 	bash .ci/install-browser
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 # Property and schema fuzzing at length (≥ 1,000 cases per property) and the long SIGKILL run; `make test` runs a few dozen.
 fuzz: $(STAMP)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import sys
@@ -19,6 +20,10 @@ from kb import KnowledgeBase
 from vimantic.config import Settings
 from vimantic.server import bound_socket, uvicorn_server
 from vimantic.service import Service
+
+# pytest-xdist workers export COLUMNS=80, which rich reads once when the CLI's consoles are made; the CLI tests
+# give each invocation its own width instead.
+os.environ.pop("COLUMNS", None)
 
 UPSTREAM = Path(__file__).resolve().parents[2] / "shared" / "data" / "upstream-vimantic"
 
