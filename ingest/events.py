@@ -16,7 +16,9 @@ from kb.changes import ChangeSet
 
 log = logging.getLogger(__name__)
 
-ChangeKind = Literal["ingest", "object-removed", "layout", "settings", "map-created", "map-deleted"]
+ChangeKind = Literal["ingest", "object-removed", "layout", "settings", "map-created", "map-deleted", "rewritten"]
+"""What a change was; "rewritten": the map's graph was written directly (a SPARQL update, the graph store, an import),
+so the event names no objects and carries no changes: re-read everything of the map."""
 
 
 @dataclass(frozen=True)

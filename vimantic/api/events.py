@@ -5,12 +5,16 @@ Each committed change of the map reaches every connected client as one JSON text
     {"type": "change", "kinds": ["ingest"], "objects": [ObjectOut, ...], "removed": [7],
      "robots": ["r1"], "detections": 12, "reload": false}
 
-`objects` are the created or changed objects as they are now (whatever their detection count: the page
-applies γ), `removed` the numbers of objects that no longer exist, `robots` the names of robots whose pose
-changed. `kinds` are `ingest`, `object-removed`, `layout`, `settings`, `map-created`, `map-deleted`: on the
-last four the page reloads the map. A client that reads slower than changes arrive gets them merged into one
-frame; past `MAX_PENDING_OBJECTS` changed objects the ids are dropped and `reload` is true (fetch
-`GET /maps/{map}/objects` again). Nothing is kept for a client beyond that, so a slow one costs bounded memory.
+`objects` are the created or changed objects as they are now, shown or not (`ObjectOut.shown` says whether
+the map shows it: existence above the threshold by default, γ detections in paper mode), `removed` the numbers
+of objects that no longer exist, `robots` the names of robots whose pose changed. `kinds` are `ingest`,
+`object-removed`, `layout`, `settings`, `map-created`, `map-deleted` and `rewritten` (the map's graph was
+written directly: a SPARQL update, the graph store, an import). On `layout`, `map-created`, `map-deleted` and
+`rewritten` the page reloads the map; on `settings` it re-reads the settings and the objects (which show
+depends on the thresholds). A client that reads slower than changes arrive gets them merged into one frame;
+past `MAX_PENDING_OBJECTS` changed objects, or after a `rewritten` change (which names no objects), the ids are
+dropped and `reload` is true (fetch `GET /maps/{map}/objects` again). Nothing is kept for a client beyond that,
+so a slow one costs bounded memory.
 On opening the server sends `{"type": "hello", "map": ...}` (from then on no change is missed). An unknown map
 gets `{"type": "error", "error": ...}` and the close code 4404, an invalid map id 1008, a client past
 `MAX_CLIENTS` 1013. What the client sends is ignored.
@@ -68,6 +72,9 @@ class Pending:
             self.kinds.append(event.kind)
         self.robots |= event.robots
         self.detections += event.detections
+        if event.kind == "rewritten":  # any object may have changed, and the event cannot say which
+            self.objects.clear()
+            self.reload = True
         if not self.reload:
             self.objects |= event.objects
             if len(self.objects) > MAX_PENDING_OBJECTS:

@@ -52,6 +52,7 @@ async def import_(
     data = await request.body()
     future = await asyncio.to_thread(import_map, service.kb, map_id, data, format, replace=replace, invalidate=service.ingestion.invalidate)
     report = await committed(future)
+    await committed(service.ingestion.rewritten([map_id]))  # the map's followers re-read it
     return {
         "map": report.map,
         "source_map": report.source_map,

@@ -5,8 +5,8 @@ row limit: a graph is a dump, not a query, and takes the time of reading it. Wri
 parse the body as its Content-Type says (Turtle, N-Triples, RDF/XML, JSON-LD; 400 with the parser's message
 otherwise), and go through the store's single writer as one SPARQL update each (one transaction): PUT
 replaces the graph, POST adds to it, DELETE drops it. A write to a map's graph makes that map's ingestion
-reload its state from the store. The T-box graph is loaded from the packaged ontology files and cannot be
-written here.
+reload its state from the store, and its followers (the web page, rosbridge) hear a "rewritten" change: they
+re-read the map. The T-box graph is loaded from the packaged ontology files and cannot be written here.
 """
 
 from __future__ import annotations
@@ -145,6 +145,8 @@ async def _write(request: Request, service: Service, replace: bool) -> Response:
         return existed
 
     existed = await committed(service.kb.writer.submit(job))
+    if map_id is not None:
+        await committed(service.ingestion.rewritten([map_id]))
     return Response(status_code=204 if existed else 201)
 
 
@@ -173,5 +175,7 @@ async def delete_graph(request: Request, service: Service = Depends(get_service)
             service.ingestion.invalidate(map_id)
 
     await committed(service.kb.writer.submit(job))
+    if map_id is not None:
+        await committed(service.ingestion.rewritten([map_id]))
     return Response(status_code=204)
 

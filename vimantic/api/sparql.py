@@ -8,7 +8,8 @@
 - Every query has a deadline (`Settings.query_timeout`, lowered per request with `timeout=` seconds) and a
   row limit, and runs where it can be stopped without stalling ingestion (`kb.query_engine`).
 - Updates by POST (form `update=`, or `application/sparql-update`), with the bearer token; they go through
-  the store's single writer, after which every map's ingestion state is reloaded from the store.
+  the store's single writer, after which every map's ingestion state is reloaded from the store and
+  every map's followers hear a "rewritten" change (re-read the map).
 - `GET /sparql` without a query: the YASGUI query page for a browser (text/html), else the SPARQL 1.1
   Service Description (Turtle, or another RDF format by `Accept`).
 """
@@ -30,6 +31,7 @@ from fastapi.responses import HTMLResponse, Response
 from pyoxigraph import BlankNode, NamedNode, RdfFormat, Store, Triple, parse, serialize
 from starlette.exceptions import HTTPException
 
+from kb import maps as kb_maps
 from kb.changes import ChangeSet
 from kb.errors import InvalidInput, NotFound, QuerySyntaxError
 from kb.evaluation import QueryRequest
@@ -212,12 +214,15 @@ async def _update(request: Request, update: str | None, params: dict[str, list[s
     refuse_forbidden(update)
     await asyncio.to_thread(check_update_syntax, update)
 
-    def job(changes: ChangeSet) -> None:
+    def job(changes: ChangeSet) -> list[str]:
         changes.update(update)
         # Any graph may change: every map's ingestion state is reloaded from the store by its next job.
         service.ingestion.invalidate()
+        return kb_maps.list_maps(service.kb)  # the maps before the update (it runs at the commit)
 
-    await committed(service.kb.writer.submit(job))
+    before = await committed(service.kb.writer.submit(job))
+    # Those who follow a map (the web page, rosbridge) re-read it: every map now, and those the update dropped.
+    await committed(service.ingestion.rewritten(also=before))
     return Response(status_code=204)
 
 

@@ -8,7 +8,8 @@ import { readGrid, readMap, readMaps, readObjects, readRobots, readRooms, readSe
 import { MapView } from "./view.js";
 
 const $ = (selector) => document.querySelector(selector);
-const RELOAD_KINDS = ["layout", "map-created", "map-deleted"];
+// A new layout, a new map, or a map written directly (SPARQL update, graph store, import): read it all again.
+const RELOAD_KINDS = ["layout", "map-created", "map-deleted", "rewritten"];
 const ROBOT_POLL_MS = 5000;
 
 class Page {
@@ -43,10 +44,10 @@ class Page {
     });
     setTokenPrompt(askToken);
     $("#map-select").addEventListener("change", (event) => this.choose(event.target.value));
-    $("#show-below").addEventListener("change", (event) => $("#map").classList.toggle("show-below", event.target.checked));
+    $("#show-hidden").addEventListener("change", (event) => $("#map").classList.toggle("show-hidden", event.target.checked));
     $("#show-labels").addEventListener("change", (event) => $("#map").classList.toggle("show-labels", event.target.checked));
     $("#map").classList.toggle("show-labels", $("#show-labels").checked);
-    $("#map").classList.toggle("show-below", $("#show-below").checked);
+    $("#map").classList.toggle("show-hidden", $("#show-hidden").checked);
     $("#fit-view").addEventListener("click", () => this.view.fit());
     window.addEventListener("hashchange", () => {
       const wanted = new URLSearchParams(location.hash.slice(1)).get("map");
@@ -79,6 +80,7 @@ class Page {
     $("#map-select").value = mapId;
     history.replaceState(null, "", `#map=${encodeURIComponent(mapId)}`);
     this.details.hide();
+    this.settings.edited = false; // what was typed for the other map is not this map's
     this.view.clear();
     this.fail(null);
     // The feed first: its hello means we are subscribed, then `reload` reads everything, so no change is missed.
@@ -109,9 +111,12 @@ class Page {
         }
         this.note(map.rooms.length || objects.length ? null : "This map has no rooms and no objects yet.");
         await Promise.all([this.refreshRooms(), this.refreshRobots(), this.refreshGrid()]);
-        if (this.details.id !== null) this.details.show(this.details.id);
+        this.keepDetails();
       } catch (error) {
-        if (mapId === this.mapId) this.fail(error.message);
+        if (mapId === this.mapId) {
+          if (error.status === 404) this.view.clear(); // the map is gone (deleted, or its graph dropped)
+          this.fail(error.message);
+        }
       } finally {
         if (mapId === this.mapId) {
           this.loading = null;
@@ -143,17 +148,16 @@ class Page {
       this.reload();
       return;
     }
-    if (change.kinds.includes("settings")) this.refreshSettings();
-    if (change.reload) {
-      readObjects(this.mapId).then((objects) => {
-        this.view.setObjects(objects);
-        this.updateCounts();
-      }, (error) => this.fail(error.message));
+    if (change.kinds.includes("settings")) {
+      this.refreshSettings(); // which objects show depends on the thresholds: it reads them all again
+    } else if (change.reload) {
+      this.refreshObjects();
     } else {
       this.view.upsertObjects(change.objects);
       this.view.removeObjects(change.removed);
       const shown = this.details.id;
-      if (shown !== null && (change.objects.some((o) => o.id === shown))) this.later("details", 300, () => this.details.refresh());
+      if (shown !== null && change.removed.includes(shown)) this.details.hide();
+      else if (shown !== null && change.objects.some((o) => o.id === shown)) this.later("details", 300, () => this.details.refresh());
     }
     if (change.robots.length) this.later("robots", 250, () => this.refreshRobots());
     if (change.detections) this.later("rooms", 1500, () => this.refreshRooms());
@@ -205,28 +209,49 @@ class Page {
 
   async refreshSettings() {
     try {
-      this.applySettings(await readSettings(this.mapId));
+      await this.applySettings(await readSettings(this.mapId));
     } catch (error) {
       this.fail(error.message);
     }
   }
 
-  applySettings(settings) {
+  /** New settings: fill the panel, and read the objects again (their `shown` flags follow the thresholds). */
+  async applySettings(settings) {
     if (this.map) this.map.settings = settings;
     this.settings.fill(settings);
-    this.view.setGamma(settings.gamma);
-    this.updateCounts();
+    await this.refreshObjects();
+  }
+
+  /** Read and draw every object of the map again (shown or not). */
+  async refreshObjects() {
+    const mapId = this.mapId;
+    try {
+      const objects = await readObjects(mapId);
+      if (mapId !== this.mapId) return;
+      this.view.setObjects(objects);
+      this.updateCounts();
+      this.keepDetails();
+    } catch (error) {
+      if (mapId === this.mapId) this.fail(error.message);
+    }
+  }
+
+  /** After the objects were read again: close the details of an object that is gone, else read them again. */
+  keepDetails() {
+    const id = this.details.id;
+    if (id === null) return;
+    if (this.view.object(id)) this.details.show(id);
+    else this.details.hide();
   }
 
   updateCounts() {
     if (!this.map) return;
     const all = this.view.objects.size;
-    const shown = this.view.visibleObjectCount();
-    const gamma = this.view.gamma;
+    const shown = this.view.shownObjectCount();
     const plural = (n, word) => `${n} ${word}${n === 1 ? "" : "s"}`;
     const parts = [
       plural(this.map.rooms.length, "room"),
-      `${plural(shown, "object")} shown (${all} counting those below γ = ${gamma})`,
+      `${plural(shown, "object")} shown (${all} in all)`,
       plural(this.robots.length, "robot"),
     ];
     if (this.lastChange) parts.push(`last change ${this.lastChange.toLocaleTimeString()}`);

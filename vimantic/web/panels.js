@@ -80,20 +80,24 @@ export class DetailsPanel {
 
   render({ object, detections, detections_total: total }) {
     $("#details-title").textContent = `#${object.id} ${object.category}`;
+    const fused = object.existence != null; // default mode: existence and a category distribution
     const props = [
       ["category", object.category],
       ["class", object.class_iri.replace(/^.*#/, "vm:")],
       ["position", `${f2(object.position.x)}, ${f2(object.position.y)}, ${f2(object.position.z)} m`],
       ["yaw", `${(object.yaw * 180 / Math.PI).toFixed(1)}°`],
       ["size", `${f2(object.size.x)} × ${f2(object.size.y)} × ${f2(object.size.z)} m`],
-      ["score", f2(object.score)],
+      [fused ? "score (posterior)" : "score (mean)", f2(object.score)],
       ["detections", String(object.detections)],
+      ["shown", shownText(object, this.page.map?.settings)],
+      ...(fused ? [["existence", f2(object.existence)]] : []),
+      ...(object.categories ? [["categories", distribution(object.categories)]] : []),
       ["room", object.room ?? "—"],
       ["first seen", time(object.first_seen)],
       ["last seen", time(object.last_seen)],
     ];
     const dl = $("#details-props");
-    dl.replaceChildren(...props.flatMap(([k, v]) => [node("dt", k), node("dd", v)]));
+    dl.replaceChildren(...props.flatMap(([k, v]) => [node("dt", k), v instanceof Node ? v : node("dd", v)]));
     $("#details-count").textContent = total > detections.length ? `(newest ${detections.length} of ${total})` : `(${total})`;
     const fragment = document.createDocumentFragment();
     for (const d of detections) {
@@ -135,40 +139,91 @@ export class DetailsPanel {
   }
 }
 
+/** Whether the map shows the object, and why: its existence against the threshold, or its detections against γ. */
+function shownText(object, settings) {
+  const hidden = object.shown === false;
+  const [answer, sign] = hidden ? ["no", "<"] : ["yes", "≥"];
+  if (!settings) return answer;
+  if (settings.mode === "paper") return `${answer}: ${object.detections} detections ${sign} γ = ${settings.gamma}`;
+  if (object.existence != null) return `${answer}: existence ${f2(object.existence)} ${sign} ${f2(settings.existence_threshold)}`;
+  return answer;
+}
+
+/** The most probable categories as bars, most probable first: a `dd` of `.bar` rows. */
+function distribution(categories) {
+  const dd = node("dd", null, { id: "details-categories" });
+  for (const [category, p] of Object.entries(categories).sort((a, b) => b[1] - a[1])) {
+    const bar = node("div", null, { class: "bar" });
+    const fill = node("span", null, { class: "fill" });
+    fill.style.width = `${Math.round(p * 100)}px`;
+    bar.append(fill, node("span", `${category} ${f2(p)}`));
+    dd.appendChild(bar);
+  }
+  return dd;
+}
+
 // ---------------------------------------------------------------------------------------------- settings
+/** The numeric settings, as `PUT /maps/{map}/settings` names them: the default fusion's, then the paper's. */
+const NUMBER_SETTINGS = ["existence_threshold", "fusion_min_score", "fusion_max_distance", "min_score", "max_distance", "merge_distance", "gamma"];
+
 export class SettingsPanel {
   constructor(page) {
     this.page = page;
     this.form = $("#settings-form");
+    this.settings = null; // as last read: PUT replaces every setting, so what the form does not edit (the camera) is sent back
+    this.edited = false; // changed by the person and not saved yet: live updates leave the fields alone
     this.form.addEventListener("submit", (event) => {
       event.preventDefault();
       this.save();
     });
+    for (const type of ["input", "change"]) this.form.addEventListener(type, () => { this.edited = true; });
+    this.form.elements.mode.addEventListener("change", () => this.#greyOut());
   }
 
   fill(settings) {
-    if (this.form.contains(document.activeElement)) return; // do not overwrite what is being typed
-    for (const [key, value] of Object.entries(settings)) if (this.form.elements[key]) this.form.elements[key].value = value;
+    this.settings = settings;
+    $("#settings-camera").textContent = cameraText(settings.camera);
+    if (this.edited) return; // do not overwrite what is being typed
+    const e = this.form.elements;
+    e.mode.value = settings.mode ?? "default";
+    for (const key of NUMBER_SETTINGS) if (settings[key] != null) e[key].value = settings[key];
+    e.negative_evidence.checked = Boolean(settings.negative_evidence);
+    this.#greyOut();
+  }
+
+  /** Every setting, the fields of the other mode included (greyed out, they still apply when the mode changes). */
+  body() {
+    const e = this.form.elements;
+    const body = { mode: e.mode.value };
+    for (const key of NUMBER_SETTINGS) body[key] = Number(e[key].value);
+    body.negative_evidence = e.negative_evidence.checked;
+    body.camera = this.settings?.camera ?? null;
+    return body;
   }
 
   async save() {
-    const e = this.form.elements;
-    const body = {
-      min_score: Number(e.min_score.value),
-      max_distance: Number(e.max_distance.value),
-      merge_distance: Number(e.merge_distance.value),
-      gamma: Number(e.gamma.value),
-    };
     const line = $("#settings-status");
     status(line, "saving…");
     try {
-      const saved = await write("PUT", mapPath(this.page.mapId, "/settings"), body);
-      this.page.applySettings(saved);
+      const saved = await write("PUT", mapPath(this.page.mapId, "/settings"), this.body());
+      this.edited = false;
+      await this.page.applySettings(saved);
       status(line, "saved", "ok");
     } catch (error) {
       status(line, `not saved: ${error.message}`, "error");
     }
   }
+
+  #greyOut() {
+    const mode = this.form.elements.mode.value;
+    for (const fieldset of this.form.querySelectorAll("fieldset[data-mode]")) fieldset.disabled = fieldset.dataset.mode !== mode;
+  }
+}
+
+function cameraText(camera) {
+  if (!camera) return "camera: none set (negative evidence only from robots that send theirs)";
+  const deg = (radians) => `${(radians * 180 / Math.PI).toFixed(0)}°`;
+  return `camera of robots that send none: ${deg(camera.hfov)} × ${deg(camera.vfov)}, ${f2(camera.min_range)}–${f2(camera.max_range)} m, at ${f2(camera.z)} m, yaw ${deg(camera.yaw)}`;
 }
 
 // ---------------------------------------------------------------------------------------------- robots

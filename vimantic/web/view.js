@@ -32,6 +32,11 @@ export function roomColour(category) {
   return (category && ROOM_COLOURS[category]) || UNKNOWN_ROOM;
 }
 
+/** Whether the map shows an object (a service without the flag showed every object it listed). */
+export function isShown(object) {
+  return object.shown !== false;
+}
+
 export function objectLabel(object) {
   return `${object.category} ${fmt(object.score)} ×${object.detections}`;
 }
@@ -44,7 +49,6 @@ export class MapView {
     );
     this.objects = new Map(); // id -> {data, node}
     this.rooms = new Map(); // id -> {data, polygon, label}
-    this.gamma = 2;
     this.selected = null;
     this.bounds = null;
     this.box = { x: -5, y: -5, w: 10, h: 10 };
@@ -74,7 +78,6 @@ export class MapView {
 
   setLayout(map) {
     this.clear();
-    this.gamma = map.settings.gamma;
     let minX = Infinity, minY = Infinity, maxX = -Infinity, maxY = -Infinity;
     for (const room of map.rooms) {
       const points = room.polygon.map(([x, y]) => {
@@ -130,11 +133,8 @@ export class MapView {
   }
 
   // ------------------------------------------------------------------ objects
-  setGamma(gamma) {
-    this.gamma = gamma;
-    for (const { data, node } of this.objects.values()) node.classList.toggle("below-gamma", data.detections < gamma);
-  }
-
+  /** Every object of the map, shown or not: the service's `shown` flag decides (existence above the threshold in
+   * the default mode, γ detections in the paper's); the others are drawn hidden, for the "hidden objects" toggle. */
   setObjects(objects) {
     this.layers.objects.replaceChildren();
     this.objects.clear();
@@ -167,15 +167,15 @@ export class MapView {
     return this.objects.get(id)?.data ?? null;
   }
 
-  visibleObjectCount() {
+  shownObjectCount() {
     let count = 0;
-    for (const { data } of this.objects.values()) if (data.detections >= this.gamma) count += 1;
+    for (const { data } of this.objects.values()) if (isShown(data)) count += 1;
     return count;
   }
 
   #objectNode(object) {
     const g = el("g", { class: "object", "data-id": object.id, "data-category": object.category, transform: `translate(${object.position.x},${-object.position.y})` });
-    if (object.detections < this.gamma) g.classList.add("below-gamma");
+    if (!isShown(object)) g.classList.add("not-shown");
     if (object.id === this.selected) g.classList.add("selected");
     const { x: sx, y: sy } = object.size;
     el("rect", { x: -sx / 2, y: -sy / 2, width: sx, height: sy, fill: categoryColour(object.category), transform: `rotate(${-object.yaw * DEG})` }, g);

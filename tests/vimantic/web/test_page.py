@@ -5,6 +5,7 @@ The service has a token here, so every write from the page goes through its toke
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Iterator
 from typing import Any
@@ -59,7 +60,8 @@ def give_token(page: Any) -> None:
 def test_the_page_shows_the_rooms_objects_and_robots_of_the_house(page: Any, server: RunningServer, client: httpx.Client, house: str) -> None:
     described = client.get(f"/maps/{house}").json()
     shown, everything = objects(client, house), objects(client, house, min_detections=1)
-    assert len(everything) > len(shown) > 10  # the simulated house has objects on both sides of γ
+    assert described["settings"]["mode"] == "default"
+    assert len(everything) > len(shown) > 10  # the simulated house has objects the map shows and others it does not
     assert client.post(f"/maps/{house}/reason").status_code == 200  # the live reasoner has caught up: rooms are settled
     rooms = {r["id"]: r for r in client.get(f"/maps/{house}/rooms").json()["rooms"]}
     assert any(r["category"] for r in rooms.values())
@@ -69,14 +71,16 @@ def test_the_page_shows_the_rooms_objects_and_robots_of_the_house(page: Any, ser
     assert page.locator("#layer-rooms polygon.room").count() == len(described["rooms"])
     assert page.locator("#layer-doors .door").count() == len(described["doors"])
     assert page.locator("#layer-objects g.object").count() == len(everything)
-    assert shown_ids(page) == {o["id"] for o in shown}  # below γ hidden
+    assert shown_ids(page) == {o["id"] for o in shown}  # the service's `shown` flag, not a count of detections
+    assert any(not o["shown"] and o["detections"] >= described["settings"]["gamma"] for o in everything)  # γ plays no part
     label = page.locator(f"#layer-objects g.object[data-id='{shown[0]['id']}'] text").text_content()
     assert label == f"{shown[0]['category']} {shown[0]['score']:.2f} ×{shown[0]['detections']}"
+    assert f"{len(shown)} objects shown ({len(everything)} in all)" in page.text_content("#counts")
     page.wait_for_selector("#layer-robots g.robot")
     assert page.locator("#layer-robots g.robot").get_attribute("data-name") == "robot-1"
     ARTIFACTS.mkdir(exist_ok=True)
     page.screenshot(path=str(ARTIFACTS / "web-map.png"))
-    page.check("#show-below")
+    page.check("#show-hidden")
     assert shown_ids(page) == {o["id"] for o in everything}
     first = described["rooms"][0]["id"]
     page.locator(f"#layer-rooms polygon.room[data-id='{first}']").dispatch_event("pointermove")
@@ -88,11 +92,11 @@ def test_the_page_shows_the_rooms_objects_and_robots_of_the_house(page: Any, ser
         assert page.locator("#tooltip .bar").first.text_content() == f"{top['category']} {top['probability']:.2f}"
 
 
-def test_a_streamed_detection_appears_without_a_reload(page: Any, server: RunningServer, client: httpx.Client, house: str) -> None:
+def test_a_streamed_detection_and_a_sparql_deletion_show_without_a_reload(page: Any, server: RunningServer, client: httpx.Client, house: str) -> None:
     open_map(page, server, house)
     page.evaluate("window.__notReloaded = true")
     before = {o["id"] for o in objects(client, house, min_detections=1)}
-    # A teddy bear in the middle of the first room (a rectangle), seen twice (γ = 2), in the map frame.
+    # A teddy bear in the middle of the first room (a rectangle), seen twice, in the map frame.
     corners = client.get(f"/maps/{house}").json()["rooms"][0]["polygon"]
     x, y = (sum(c[0] for c in corners) / len(corners), sum(c[1] for c in corners) / len(corners))
     bear = [detections_message(s, detection("teddy bear", x, y, 0.3, score=0.95), robot="tester", frame="map", pose=None) for s in (1, 2)]
@@ -102,7 +106,15 @@ def test_a_streamed_detection_appears_without_a_reload(page: Any, server: Runnin
     node = page.locator(f"#layer-objects g.object[data-id='{new['id']}']")
     node.wait_for(state="visible")
     assert node.get_attribute("data-category") == "teddy bear"
-    assert node.locator("text").text_content() == "teddy bear 0.95 ×2"
+    assert node.locator("text").text_content() == f"teddy bear {new['score']:.2f} ×2"  # the posterior, in default mode
+    # A raw write: the page hears that the map was rewritten and reads it again, without reloading itself.
+    loads = int(page.evaluate("document.body.dataset.loads"))
+    iris = MapIris.of(house)
+    update = f"DELETE WHERE {{ GRAPH <{iris.graph}> {{ <{iris.object(new['id'])}> ?p ?o }} }}"
+    assert client.post("/sparql", content=update, headers={"Content-Type": "application/sparql-update"}).status_code == 204
+    node.wait_for(state="detached")
+    page.wait_for_function("([n]) => Number(document.body.dataset.loads) > n", arg=[loads])
+    assert page.locator("#layer-objects g.object").count() == len(objects(client, house, min_detections=1)) == len(before)
     assert page.evaluate("window.__notReloaded") is True
 
 
@@ -112,6 +124,12 @@ def test_removing_an_object_through_the_page_removes_it_from_the_store(page: Any
     # Dispatched on the box itself: a smaller object standing on it could take a click at its centre.
     page.locator(f"#layer-objects g.object[data-id='{target['id']}'] rect").dispatch_event("click")
     page.wait_for_selector(f"#details-title:text('#{target['id']} {target['category']}')")
+    # Default mode: the details say how probable the object is, and its category distribution.
+    props = dict(zip(page.locator("#details-props dt").all_text_contents(), page.locator("#details-props > dd").all_text_contents(), strict=True))
+    assert props["existence"] == f"{target['existence']:.2f}"
+    assert props["shown"] == f"yes: existence {target['existence']:.2f} ≥ 0.80"
+    ranked = sorted(target["categories"].items(), key=lambda item: -item[1])
+    assert page.locator("#details-categories .bar").all_text_contents() == [f"{c} {p:.2f}" for c, p in ranked]
     rows = page.locator("#detections-table tbody tr")
     assert rows.count() == min(target["detections"], 500)
     page.click("#remove-object")
@@ -126,20 +144,42 @@ def test_removing_an_object_through_the_page_removes_it_from_the_store(page: Any
     assert client.get(f"/maps/{house}/objects/{target['id']}").status_code == 404
 
 
-def test_the_settings_panel_saves_the_settings(page: Any, server: RunningServer, client: httpx.Client, house: str) -> None:
+def test_the_settings_panel_saves_every_setting_in_both_modes(page: Any, server: RunningServer, client: httpx.Client, house: str) -> None:
+    camera = {"yaw": 0.1, "z": 1.1, "hfov": 1.0, "vfov": 0.75, "min_range": 0.3, "max_range": 4.5}
+    start = {**client.get(f"/maps/{house}/settings").json(), "camera": camera}
+    assert start["mode"] == "default" and client.put(f"/maps/{house}/settings", json=start).status_code == 200
+    shown_before = {o["id"] for o in objects(client, house)}
+    # A threshold that shows the most probable of the hidden objects.
+    threshold = math.floor(max(o["existence"] for o in objects(client, house, min_detections=1) if not o["shown"]) * 100) / 100
     open_map(page, server, house)
     page.click("#settings-panel summary")
-    assert page.input_value("#settings-form input[name=gamma]") == "2"
-    page.fill("#settings-form input[name=gamma]", "1")
-    page.fill("#settings-form input[name=merge_distance]", "0.2")
-    page.click("#settings-form button[type=submit]")
+    form = "#settings-form"
+    greyed = lambda mode: page.locator(f"{form} fieldset[data-mode={mode}]").evaluate("f => f.disabled")  # noqa: E731
+    assert page.input_value(f"{form} select[name=mode]") == "default"
+    assert page.input_value(f"{form} input[name=gamma]") == "2" and greyed("paper") and not greyed("default")
+    page.fill(f"{form} input[name=existence_threshold]", str(threshold))
+    page.fill(f"{form} input[name=fusion_max_distance]", "3.5")
+    page.uncheck(f"{form} input[name=negative_evidence]")
+    page.click(f"{form} button[type=submit]")
     give_token(page)
     page.wait_for_selector("#settings-status.ok")
-    assert client.get(f"/maps/{house}/settings").json() == {"min_score": 0.8, "max_distance": 2.0, "merge_distance": 0.2, "gamma": 1}
+    saved = client.get(f"/maps/{house}/settings").json()
+    # Every setting sent, the camera as it was read (PUT replaces them all).
+    assert saved == {**start, "existence_threshold": threshold, "fusion_max_distance": 3.5, "negative_evidence": False}
+    shown = {o["id"] for o in objects(client, house)}
+    assert shown > shown_before and shown_ids(page) == shown  # a lower threshold shows more objects, at once
+    # The paper's rules: its fields are the live ones now; the default fusion's are still sent, as they were.
+    page.select_option(f"{form} select[name=mode]", "paper")
+    assert greyed("default") and not greyed("paper")
+    page.fill(f"{form} input[name=gamma]", "1")
+    page.fill(f"{form} input[name=merge_distance]", "0.2")
+    page.click(f"{form} button[type=submit]")  # the token is remembered for the page's session
+    page.wait_for_selector("#settings-status.ok")
+    assert client.get(f"/maps/{house}/settings").json() == {**saved, "mode": "paper", "gamma": 1, "merge_distance": 0.2}
     assert shown_ids(page) == {o["id"] for o in objects(client, house, min_detections=1)}  # γ = 1 shows every object
-    # The token is remembered for the page's session; a value the service refuses is shown, and nothing is saved.
-    page.fill("#settings-form input[name=max_distance]", "5000")
-    page.click("#settings-form button[type=submit]")
+    # A value the service refuses is shown, and nothing is saved.
+    page.fill(f"{form} input[name=max_distance]", "5000")
+    page.click(f"{form} button[type=submit]")
     page.wait_for_selector("#settings-status.error")
     assert "not saved" in page.text_content("#settings-status")
     assert client.get(f"/maps/{house}/settings").json()["max_distance"] == 2.0

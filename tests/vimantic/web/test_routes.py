@@ -127,6 +127,31 @@ def test_the_service_stops_listening_when_the_last_client_leaves(server: Running
     assert len(listeners) == before
 
 
+def test_raw_writes_reach_the_feed_as_a_rewritten_change(server: RunningServer, client: httpx.Client) -> None:
+    client.post("/maps/anto/ingest", json=[detections_message(1, detection()), detections_message(2, detection())])
+    assert [o["id"] for o in client.get("/maps/anto/objects", params={"min_detections": 1}).json()["objects"]] == [1]
+    assert client.put("/maps/other", json=TWO_ROOMS).status_code == 201
+    iris = MapIris.of("anto")
+    notes = b"<http://example.org/a> <http://example.org/b> <http://example.org/c> ."
+    with events(server) as socket, events(server, "other") as other:
+        receive(socket), receive(other)
+        update = f"DELETE WHERE {{ GRAPH <{iris.graph}> {{ <{iris.object(1)}> ?p ?o }} }}"
+        assert client.post("/sparql", content=update, headers={"Content-Type": "application/sparql-update"}).status_code == 204
+        change = receive(socket)
+        assert (change["map"], change["kinds"], change["reload"], change["objects"]) == ("anto", ["rewritten"], True, [])
+        assert receive(other)["kinds"] == ["rewritten"]  # an update may write any map: every map's followers hear of it
+        assert client.get("/maps/anto/objects/1").status_code == 404
+        # The graph store: a graph that is no map's changes no map; a map's graph does.
+        for graph in ("http://example.org/notes", iris.graph):
+            answer = client.post("/store", params={"graph": graph}, content=notes, headers={"Content-Type": "application/n-triples"})
+            assert answer.status_code in (201, 204)
+        assert receive(socket)["kinds"] == ["rewritten"]
+        exported = client.get("/maps/anto/export").content
+        assert client.post("/maps/other/import", params={"replace": "true"}, content=exported).status_code == 200
+        imported = receive(other)
+        assert imported["kinds"] == ["rewritten"] and imported["reload"] is True
+
+
 def test_changes_for_a_slow_client_are_merged_and_bounded() -> None:
     pending = Pending()
     pending.add(ChangeEvent("anto", "ingest", frozenset({1, 2}), frozenset({"r1"}), 3))
@@ -137,6 +162,11 @@ def test_changes_for_a_slow_client_are_merged_and_bounded() -> None:
     for number in range(MAX_PENDING_OBJECTS + 10):
         flood.add(ChangeEvent("anto", "ingest", frozenset({number}), detections=1))
     assert flood.reload and flood.objects == set() and flood.detections == MAX_PENDING_OBJECTS + 10
+    rewritten = Pending()
+    rewritten.add(ChangeEvent("anto", "ingest", frozenset({1}), detections=1))
+    rewritten.add(ChangeEvent("anto", "rewritten"))
+    rewritten.add(ChangeEvent("anto", "ingest", frozenset({2}), detections=1))
+    assert (rewritten.kinds, rewritten.reload, rewritten.objects) == (["ingest", "rewritten"], True, set())
 
 
 # ---------------------------------------------------------------------------------------------- object details
@@ -178,9 +208,19 @@ def test_a_removed_object_has_no_details(client: httpx.Client) -> None:
 
 
 # ---------------------------------------------------------------------------------------------- settings
+DEFAULTS = {
+    "min_score": 0.8, "max_distance": 2.0, "merge_distance": 0.1, "gamma": 2, "mode": "default", "existence_threshold": 0.8,
+    "fusion_min_score": 0.4, "fusion_max_distance": 4.0, "negative_evidence": True, "camera": None,
+}
+CAMERA = {"yaw": 0.0, "z": 1.2, "hfov": 1.0, "vfov": 0.75, "min_range": 0.3, "max_range": 4.5}
+
+
 def test_settings_are_read_and_replaced(server: RunningServer, client: httpx.Client) -> None:
-    assert client.get("/maps/anto/settings").json() == {"min_score": 0.8, "max_distance": 2.0, "merge_distance": 0.1, "gamma": 2}
-    new = {"min_score": 0.6, "max_distance": 3.0, "merge_distance": 0.25, "gamma": 1}
+    assert client.get("/maps/anto/settings").json() == DEFAULTS
+    new = {
+        "min_score": 0.6, "max_distance": 3.0, "merge_distance": 0.25, "gamma": 1, "mode": "paper", "existence_threshold": 0.9,
+        "fusion_min_score": 0.3, "fusion_max_distance": 5.0, "negative_evidence": False, "camera": CAMERA,
+    }
     answer = client.put("/maps/anto/settings", json=new)
     assert answer.status_code == 200 and answer.json() == new
     assert client.get("/maps/anto/settings").json() == new
@@ -191,15 +231,34 @@ def test_settings_are_read_and_replaced(server: RunningServer, client: httpx.Cli
         {"graph": NamedNode(MapIris.of("anto").graph), "s": settings_node, "p": NamedNode(v.GAMMA)},
     )
     assert [row["g"] for row in gammas] == [1]  # replaced, not added to
+    # PUT replaces every setting: the omitted ones, the camera included, take their defaults.
+    assert client.put("/maps/anto/settings", json={"gamma": 3}).json() == {**DEFAULTS, "gamma": 3}
 
 
-def test_new_settings_apply_to_the_next_detections(client: httpx.Client) -> None:
+def test_new_settings_apply_to_the_next_detections_in_paper_mode(client: httpx.Client) -> None:
+    assert client.put("/maps/anto/settings", json={"mode": "paper"}).json()["mode"] == "paper"
     weak = detections_message(1, detection(score=0.7))
-    assert client.post("/maps/anto/ingest", json=weak).json()["fused"] == 0  # below the default 0.8
-    client.put("/maps/anto/settings", json={"min_score": 0.6, "gamma": 1})
+    assert client.post("/maps/anto/ingest", json=weak).json()["fused"] == 0  # below the paper's 0.8
+    client.put("/maps/anto/settings", json={"mode": "paper", "min_score": 0.6, "gamma": 1})
     fused = client.post("/maps/anto/ingest", json=detections_message(2, detection(score=0.7))).json()
     assert fused["fused"] == 1
-    assert client.get("/maps/anto/objects").json()["count"] == 1  # γ = 1 shows it at once
+    (shown,) = client.get("/maps/anto/objects").json()["objects"]  # γ = 1 shows it at once
+    assert shown["shown"] is True and shown["existence"] is None and shown["categories"] is None
+
+
+def test_new_settings_apply_to_the_next_detections_in_default_mode(client: httpx.Client) -> None:
+    assert client.put("/maps/anto/settings", json={"mode": "default"}).json()["mode"] == "default"
+    assert client.post("/maps/anto/ingest", json=detections_message(1, detection(score=0.3))).json()["fused"] == 0  # below 0.4
+    assert client.post("/maps/anto/ingest", json=detections_message(2, detection(score=0.95))).json()["fused"] == 1
+    assert client.get("/maps/anto/objects").json()["count"] == 0  # one detection never reaches the existence threshold
+    client.put("/maps/anto/settings", json={"mode": "default", "gamma": 1})
+    assert client.get("/maps/anto/objects").json()["count"] == 0  # γ is the paper's rule, not this mode's
+    client.put("/maps/anto/settings", json={"mode": "default", "existence_threshold": 0.7})
+    (shown,) = client.get("/maps/anto/objects").json()["objects"]  # a lower threshold shows it at once
+    assert shown["shown"] is True and shown["existence"] >= 0.7 and max(shown["categories"], key=shown["categories"].get) == "bottle"
+    client.put("/maps/anto/settings", json={"mode": "default", "existence_threshold": 0.7, "fusion_min_score": 0.2})
+    cup = detection("cup", x=0.5, y=1.0, score=0.3)
+    assert client.post("/maps/anto/ingest", json=detections_message(3, cup)).json()["fused"] == 1
 
 
 @pytest.mark.parametrize(
@@ -217,6 +276,15 @@ def test_new_settings_apply_to_the_next_detections(client: httpx.Client) -> None
         b'{"gamma": "3"}',
         b'{"min_score": null}',
         b'{"gamma": 2, "colour": "red"}',
+        b'{"mode": "fancy"}',
+        b'{"mode": 1}',
+        b'{"existence_threshold": 1.0}',
+        b'{"existence_threshold": 0}',
+        b'{"fusion_max_distance": -1}',
+        b'{"negative_evidence": "yes"}',
+        b'{"negative_evidence": 1}',
+        b'{"camera": {"hfov": 0}}',
+        b'{"camera": {"yaw": 0, "z": 1, "hfov": "wide", "vfov": 1, "min_range": 0.3, "max_range": 4}}',
         b'{"gamma": 2',
         b"[1, 2]",
         b'"gamma"',
@@ -227,7 +295,7 @@ def test_bad_settings_are_refused_and_change_nothing(server: RunningServer, clie
     answer = client.put("/maps/anto/settings", content=body, headers={"Content-Type": "application/json"})
     assert 400 <= answer.status_code < 500 and answer.json()["error"]
     assert map_statements(server.service.kb, "anto") == before
-    assert client.get("/maps/anto/settings").json()["gamma"] == 2
+    assert client.get("/maps/anto/settings").json() == DEFAULTS
 
 
 def test_settings_of_an_unknown_map_are_not_found(client: httpx.Client) -> None:
