@@ -1,5 +1,6 @@
 """The report manager: a map's quality against ground truth or another map, with an optional SVG plot."""
 
+from queries.report.errors import FALSE_NEGATIVE_CAUSES, FALSE_POSITIVE_CAUSES, Errors, FalseNegative, FalsePositive, FusedInto, SourceCount
 from queries.report.report import (
     DEFAULT_MAX_DISTANCE,
     DEFAULT_MIN_IOU,
@@ -18,6 +19,12 @@ from queries.report.svg import report_svg
 __all__ = [
     "DEFAULT_MAX_DISTANCE",
     "DEFAULT_MIN_IOU",
+    "FALSE_NEGATIVE_CAUSES",
+    "FALSE_POSITIVE_CAUSES",
+    "Errors",
+    "FalseNegative",
+    "FalsePositive",
+    "FusedInto",
     "ObjectEntry",
     "ReferenceEntry",
     "ReferenceObject",
@@ -25,6 +32,7 @@ __all__ = [
     "Report",
     "RoomEntry",
     "Score",
+    "SourceCount",
     "build_report",
     "map_as_reference",
     "report_svg",

@@ -12,6 +12,9 @@ Counts, as in the ViMantic paper's evaluation, under each criterion (see `querie
 Per map object: its properties, the nearest reference object of its class and the distance between their boxes'
 nearest points, and what it matched. Per reference object: the same, the other way. With reference rooms (ground
 truth): each room's true category against the map's (asserted, else inferred, see `queries.room_categories`).
+`errors`: where the errors under the distance criterion come from, traced back to the stored detections: what built
+each wrong map object, what became of the detections of each undetected reference object, and a cause for each
+(`queries.report.causes`).
 """
 
 from __future__ import annotations
@@ -21,35 +24,21 @@ from dataclasses import dataclass, field
 from kb import vocabulary as v
 from kb.errors import InvalidInput
 from kb.ontology import Vocabulary
-from kb.records import Box
 from kb.store import KnowledgeBase
 from queries.boxes import box_distance, footprint, footprint_iou
 from queries.explain import Trace
 from queries.map_facts import read_objects, read_settings, require_map
 from queries.navigation import read_layout
 from queries.objects import ObjectView, map_summary
+from queries.report.causes import explain_errors
+from queries.report.errors import Errors, Matching
 from queries.report.matching import Pair, eligible_pairs, match
+from queries.report.reference import ReferenceObject, ReferenceRoom
 from queries.room_categories import class_ancestors, read_room_categories
 
 
 DEFAULT_MAX_DISTANCE = 0.20
 DEFAULT_MIN_IOU = 0.25
-
-
-@dataclass(frozen=True)
-class ReferenceObject:
-    id: str
-    class_iri: str
-    category: str
-    box: Box
-    room: str | None = None
-
-
-@dataclass(frozen=True)
-class ReferenceRoom:
-    id: str
-    class_iri: str
-    category: str
 
 
 @dataclass(frozen=True)
@@ -115,6 +104,8 @@ class Report:
     room_accuracy: float | None
     trace: Trace = field(default_factory=Trace)
     distance_matches: dict[int, str] = field(default_factory=dict)
+    errors: Errors = field(default_factory=Errors)
+    """Where the errors under the distance criterion come from (`queries.report.causes`)."""
 
 
 def map_as_reference(kb: KnowledgeBase, vocabulary: Vocabulary, map_id: str, min_detections: int | None, trace: Trace) -> list[ReferenceObject]:
@@ -151,8 +142,10 @@ def build_report(
     trace = trace or Trace()
     iris = require_map(kb, map_id, trace)
     objects = read_objects(kb, iris, vocabulary, trace, v.OBJECT, min_detections=min_detections)
+    settings = read_settings(kb, iris, trace)
+    asked_min_detections = min_detections
     if min_detections is None:
-        min_detections = read_settings(kb, iris, trace).gamma
+        min_detections = settings.gamma
     detections = map_summary(kb, map_id)["detections"]
     shapes = [footprint(o.box) for o in objects]
     ref_shapes = [footprint(r.box) for r in references]
@@ -198,6 +191,8 @@ def build_report(
         for j, r in enumerate(references)
     ]
     rooms, accuracy = _rooms(kb, iris, trace, room_vocabulary, reference_rooms)
+    matching = Matching(objects, references, near_pairs, by_distance, distance, max_distance, min_iou, asked_min_detections)
+    errors = explain_errors(kb, vocabulary, iris, settings, trace, matching)
     return Report(
         map_id,
         reference_name,
@@ -213,6 +208,7 @@ def build_report(
         accuracy,
         trace,
         {objects[i].id: references[p.reference_index].id for i, p in by_distance.items()},
+        errors,
     )
 
 

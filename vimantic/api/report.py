@@ -14,7 +14,21 @@ from kb.records import Box
 from queries.explain import Trace
 from queries.map_facts import require_map
 from queries.navigation import read_layout
-from queries.report import DEFAULT_MAX_DISTANCE, DEFAULT_MIN_IOU, ReferenceObject, ReferenceRoom, Report, Score, build_report, map_as_reference, report_svg
+from queries.report import (
+    DEFAULT_MAX_DISTANCE,
+    DEFAULT_MIN_IOU,
+    Errors,
+    FalseNegative,
+    FalsePositive,
+    ReferenceObject,
+    ReferenceRoom,
+    Report,
+    Score,
+    SourceCount,
+    build_report,
+    map_as_reference,
+    report_svg,
+)
 from vimantic.api.deps import get_service
 from vimantic.api.maps import MapId
 from vimantic.api.models import ObjectOut, Position, QueryRunOut, Size
@@ -28,7 +42,7 @@ PLUGIN = Plugin(
     summary="Map quality against ground truth or another map: right, wrong, (un)detected, precision, recall, F1, SVG plot",
     routers=("vimantic.api.report:router",),
     commands=(("report", "vimantic.cli.report:report"),),
-    queries=("queries/objects", "queries/map_summary", "queries/room_categories"),
+    queries=("queries/objects", "queries/map_summary", "queries/room_categories", "queries/report_object_sources", "queries/report_detections"),
 )
 
 GT_EXAMPLE = {
@@ -112,6 +126,118 @@ class RoomReportOut(BaseModel):
     right: bool
 
 
+class SourceOut(BaseModel):
+    name: str = Field(description="The robot's name, or the label the detector gave.")
+    detections: int
+    mean_score: float = Field(description="The mean of their detector scores.")
+    first_seen: float = Field(description="Unix time of the first of them.")
+    last_seen: float = Field(description="Unix time of the last of them.")
+
+    @classmethod
+    def all_of(cls, sources: list[SourceCount]) -> list[SourceOut]:
+        return [cls(name=s.name, detections=s.detections, mean_score=s.mean_score, first_seen=s.first_seen, last_seen=s.last_seen) for s in sources]
+
+
+class FalsePositiveOut(BaseModel):
+    """A map object matched to no reference object, and what built it."""
+
+    object: int = Field(description="The map object's id.")
+    category: str
+    cause: str = Field(description="phantom (no reference object explains it), confusion (a reference object of another class is there), duplicate (of a map object that matched), misplaced (its reference object is near, beyond the criterion).")
+    explanation: str = Field(description="The cause in a few words, e.g. 'a phantom: seen by one robot only (r1), 5 times'.")
+    reference: str | None = Field(description="The reference object involved: the one it duplicates, the one of another class there, the one it is off from.")
+    duplicate_of: int | None = Field(description="The map object that matched the reference object it duplicates.")
+    detections: int = Field(description="Its detections.")
+    robots: list[SourceOut] = Field(description="Its detections by robot, most first.")
+    labels: list[SourceOut] = Field(description="Its detections by detected label, most first.")
+    first_seen: float | None = Field(description="Unix time of its first detection.")
+    last_seen: float | None = Field(description="Unix time of its last detection.")
+
+    @classmethod
+    def of(cls, e: FalsePositive) -> FalsePositiveOut:
+        return cls(
+            object=e.object, category=e.category, cause=e.cause, explanation=e.explanation, reference=e.reference, duplicate_of=e.duplicate_of,
+            detections=e.detections, robots=SourceOut.all_of(e.robots), labels=SourceOut.all_of(e.labels), first_seen=e.first_seen, last_seen=e.last_seen,
+        )
+
+
+class FusedIntoOut(BaseModel):
+    object: int = Field(description="The map object.")
+    category: str | None = Field(description="Its class's label (null: no longer in the map).")
+    detections: int = Field(description="How many of the reference object's detections it took.")
+    shown: bool = Field(description="Whether the map shows it.")
+    counted: bool = Field(description="Whether the report counts it as the map's (shown, or ≥ min_detections when given).")
+    matched: str | None = Field(description="The reference object it matched, if any.")
+
+
+class FalseNegativeOut(BaseModel):
+    """A reference object no map object matched, and what became of its detections."""
+
+    reference: str = Field(description="The reference object's id.")
+    category: str
+    cause: str = Field(description="never-seen, filtered (its detections filtered out), removed (by a person), confusion (fused into an object of another class), below-threshold (fused into an object the map does not show: below γ or the existence threshold), merged (into an object that matched another reference object), misplaced (fused into an object of its class beyond the criterion), gone.")
+    explanation: str = Field(description="The cause in a few words, e.g. 'seen 3 times but filtered: low score', 'fused into #4, a couch'.")
+    detections: int = Field(description="Its detections: within the criterion distance of its box, naming its class or overlapping its footprint (a detection near several reference objects counts for one).")
+    robots: list[SourceOut] = Field(description="Those detections by robot.")
+    labels: list[SourceOut] = Field(description="Those detections by detected label.")
+    fused: list[FusedIntoOut] = Field(description="The map objects they were fused into, most detections first.")
+    filtered: dict[str, int] = Field(description="Those filtered out, counted by reason (low-score, too-far, unknown-category, removed, …).")
+    other_detections: int = Field(description="Detections near its box taken for other things (another reference object, another label and little overlap).")
+    first_seen: float | None = Field(description="Unix time of the first of its detections.")
+    last_seen: float | None = Field(description="Unix time of the last of its detections.")
+
+    @classmethod
+    def of(cls, e: FalseNegative) -> FalseNegativeOut:
+        return cls(
+            reference=e.reference, category=e.category, cause=e.cause, explanation=e.explanation, detections=e.detections,
+            robots=SourceOut.all_of(e.robots), labels=SourceOut.all_of(e.labels),
+            fused=[FusedIntoOut(object=f.object, category=f.category, detections=f.detections, shown=f.shown, counted=f.counted, matched=f.matched) for f in e.fused],
+            filtered=e.filtered, other_detections=e.other_detections, first_seen=e.first_seen, last_seen=e.last_seen,
+        )
+
+
+class CausesOut(BaseModel):
+    false_positives: dict[str, int] = Field(description="Wrong map objects counted by cause, most first.")
+    false_negatives: dict[str, int] = Field(description="Undetected reference objects counted by cause, most first.")
+
+
+class ErrorsOut(BaseModel):
+    """Where the errors under the distance criterion come from, traced back to the stored detections."""
+
+    criterion: str = Field(description="The criterion the errors are those of: 'distance' (the paper's).")
+    causes: CausesOut = Field(description="The summary: false positives and false negatives counted by cause.")
+    false_positives: list[FalsePositiveOut] = Field(description="Each wrong map object (by id), what built it and why it is wrong.")
+    false_negatives: list[FalseNegativeOut] = Field(description="Each undetected reference object, what became of its detections and why.")
+
+    @classmethod
+    def of(cls, errors: Errors) -> ErrorsOut:
+        return cls(
+            criterion="distance",
+            causes=CausesOut(false_positives=errors.false_positive_causes, false_negatives=errors.false_negative_causes),
+            false_positives=[FalsePositiveOut.of(e) for e in errors.false_positives],
+            false_negatives=[FalseNegativeOut.of(e) for e in errors.false_negatives],
+        )
+
+
+ERRORS_EXAMPLE = {
+    "criterion": "distance",
+    "causes": {"false_positives": {"phantom": 1, "duplicate": 1}, "false_negatives": {"filtered": 2, "never-seen": 1}},
+    "false_positives": [{
+        "object": 12, "category": "vase", "cause": "phantom", "explanation": "a phantom: seen by one robot only (giraff-1), 3 times",
+        "reference": None, "duplicate_of": None, "detections": 3,
+        "robots": [{"name": "giraff-1", "detections": 3, "mean_score": 0.86, "first_seen": 1607510400.2, "last_seen": 1607510402.9}],
+        "labels": [{"name": "vase", "detections": 3, "mean_score": 0.86, "first_seen": 1607510400.2, "last_seen": 1607510402.9}],
+        "first_seen": 1607510400.2, "last_seen": 1607510402.9,
+    }],
+    "false_negatives": [{
+        "reference": "bottle_0", "category": "bottle", "cause": "filtered", "explanation": "seen 4 times but filtered: low score",
+        "detections": 4, "robots": [{"name": "giraff-1", "detections": 4, "mean_score": 0.55, "first_seen": 1607510410.0, "last_seen": 1607510413.0}],
+        "labels": [{"name": "bottle", "detections": 4, "mean_score": 0.55, "first_seen": 1607510410.0, "last_seen": 1607510413.0}],
+        "fused": [], "filtered": {"low-score": 4}, "other_detections": 0, "first_seen": 1607510410.0, "last_seen": 1607510413.0,
+    }],
+}
+
+
 class ReportOut(BaseModel):
     model_config = ConfigDict(
         json_schema_extra={
@@ -122,7 +248,7 @@ class ReportOut(BaseModel):
                              "undetected": 3, "precision": 0.778, "recall": 0.7, "f1": 0.737},
                 "iou": {"criterion": "iou", "threshold": 0.25, "right": 6, "wrong": 3, "duplicates": 0, "detected": 6,
                         "undetected": 4, "precision": 0.667, "recall": 0.6, "f1": 0.632},
-                "objects": [], "references": [], "rooms": None, "room_accuracy": None, "svg": None, "explain": None,
+                "objects": [], "references": [], "rooms": None, "room_accuracy": None, "errors": ERRORS_EXAMPLE, "svg": None, "explain": None,
             }]
         }
     )
@@ -138,6 +264,7 @@ class ReportOut(BaseModel):
     references: list[ReferenceObjectOut]
     rooms: list[RoomReportOut] | None
     room_accuracy: float | None
+    errors: ErrorsOut = Field(description="Where the errors come from: for each wrong map object what built it (its detections by robot and label) and a cause; for each undetected reference object what became of its detections (fused into which objects, filtered out why) and a cause; and both counted by cause.")
     svg: str | None = Field(None, description="With plot=true: an SVG of the rooms, the reference and map boxes, and the matches.")
     explain: list[QueryRunOut] | None = None
 
@@ -170,6 +297,7 @@ class ReportOut(BaseModel):
             ],
             rooms=None if report.rooms is None else [RoomReportOut(id=r.id, category=r.category, mapped=r.mapped, source=r.source, right=r.right) for r in report.rooms],
             room_accuracy=report.room_accuracy,
+            errors=ErrorsOut.of(report.errors),
             svg=svg,
             explain=QueryRunOut.all_of(report.trace) if explain else None,
         )
@@ -222,7 +350,8 @@ def report_against_ground_truth(
     service: Service = Depends(get_service),
 ) -> ReportOut:
     """Detections, right, wrong, detected and undetected objects, precision (the paper's success), recall and F1 under
-    the distance and IoU criteria, with one-to-one matching; per object its nearest same-class reference; rooms."""
+    the distance and IoU criteria, with one-to-one matching; per object its nearest same-class reference; rooms; and
+    where the errors come from (`errors`): what built each wrong object, what became of each undetected one's detections."""
     references, rooms = ground_truth_references(truth, service.objects, service.ingestion.room_categories)
     report = build_report(
         service.kb, service.objects, service.ingestion.room_categories, map_id, references,

@@ -1,12 +1,14 @@
-"""`vimantic report MAP GT.json` (or `--against OTHER_MAP`): the map's quality, with an optional SVG plot."""
+"""`vimantic report MAP GT.json` (or `--against OTHER_MAP`): the map's quality and the causes of its errors, with an optional SVG plot."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import typer
 from rich.table import Table
+from rich.text import Text
 
 from vimantic.cli.backend import CommandError, open_backend
 from vimantic.cli.output import console, reporting
@@ -26,7 +28,8 @@ def report(
     server: str | None = typer.Option(None, "--server"),
     token: str | None = typer.Option(None, "--token", envvar="VIMANTIC_TOKEN"),
 ) -> None:
-    """A map's quality against ground truth or another map: right, wrong, (un)detected, precision, recall, F1.
+    """A map's quality against ground truth or another map: right, wrong, (un)detected, precision, recall, F1, and where
+    the errors come from (a cause for each wrong object and each undetected reference object).
 
     Exit 0 on a report, 2 on bad input.
     """
@@ -72,16 +75,43 @@ def report(
     if answer["rooms"] is not None:
         right = sum(r["right"] for r in answer["rooms"])
         console.print(f"rooms: {right} of {len(answer['rooms'])} categorised right ({_rate(answer['room_accuracy'])})")
+    _print_causes(answer["errors"])
     if objects:
         detail = Table(title="map objects")
         for column in ("id", "category", "detections", "nearest reference", "distance (m)", "match"):
             detail.add_column(column)
         for o in answer["objects"]:
             distance = "—" if o["nearest_distance"] is None else f"{o['nearest_distance']:.3f}"
-            detail.add_row(str(o["id"]), o["category"], str(o["detections"]), o["nearest_reference"] or "—", distance, o["match_distance"] or "wrong")
+            detail.add_row(str(o["id"]), o["category"], str(o["detections"]), Text(o["nearest_reference"] or "—"), distance, Text(o["match_distance"] or "wrong"))
         console.print(detail)
     if svg is not None:
         console.print(f"plot written to {svg}")
+
+
+def _print_causes(errors: dict[str, Any]) -> None:
+    """The table of where the errors come from: each wrong object and each undetected reference object, with its cause."""
+    wrong, missed = errors["false_positives"], errors["false_negatives"]
+    if not wrong and not missed:
+        return
+    causes = errors["causes"]
+    table = Table(title=f"where the errors come from ({errors['criterion']} criterion)")
+    for column in ("error", "object", "cause", "detections", "robots", "why"):
+        table.add_column(column, justify="right" if column == "detections" else "left")
+    for e in wrong:  # names come from robots and ground truths: shown as text, never read as rich markup
+        table.add_row("wrong", Text(f"#{e['object']} {e['category']}"), e["cause"], str(e["detections"]), Text(_sources(e["robots"])), Text(e["explanation"]))
+    for e in missed:
+        table.add_row("undetected", Text(f"{e['reference']} ({e['category']})"), e["cause"], str(e["detections"]), Text(_sources(e["robots"])), Text(e["explanation"]))
+    console.print(table)
+    console.print(f"{len(wrong)} wrong by cause: {_counts(causes['false_positives'])}")
+    console.print(f"{len(missed)} undetected by cause: {_counts(causes['false_negatives'])}")
+
+
+def _counts(counts: dict[str, int]) -> str:
+    return ", ".join(f"{cause} {n}" for cause, n in counts.items()) or "none"
+
+
+def _sources(sources: list[dict[str, Any]]) -> str:
+    return ", ".join(f"{s['name']} {s['detections']}" for s in sources) or "—"
 
 
 def _rate(value: float | None) -> str:
