@@ -61,7 +61,7 @@ def ask(
         if answer["unmatched"]:
             console.print(f"not matched: {', '.join(answer['unmatched'])}")
         if answer["note"]:
-            console.print(f"note: {answer['note']}")
+            console.print(f"note: {answer['note']}", markup=False)  # it names the extra as vimantic[nlp]
         for number, step in enumerate(answer["plan"], 1):
             console.print(f"{number}. {step['action']}: {json.dumps(step['detail'])}")
         if answer["candidates"]:

@@ -23,6 +23,7 @@ from queries import list_objects
 from vimantic.api.models import IngestOut, ObjectOut, ObjectsOut, RejectedOut
 from vimantic.api.sparql_results import ask_json, select_json
 from vimantic.config import default_data_dir
+from reasoning import LiveReasoning
 from vimantic.service import Service
 
 
@@ -53,6 +54,9 @@ class LocalBackend:
             self.service = Service.open(data_dir)
         except StoreUnavailable as error:
             raise CommandError(str(error)) from error
+        # Room categories and entailments follow the command's writes as they follow a server's (the T-box is closed
+        # only when a write asks for it); `close` waits for them.
+        self.service.reasoning = LiveReasoning(self.service.kb, self.service.ingestion)
         self._app: Any = None
 
     def map_exists(self, map_id: str) -> bool:
@@ -113,6 +117,8 @@ class LocalBackend:
         return self._run(run)
 
     def close(self) -> None:
+        if self.service.reasoning is not None:
+            self.service.reasoning.settled().result()
         self.service.close()
 
     @staticmethod

@@ -10,7 +10,8 @@ import pytest
 from typer.testing import CliRunner
 
 from tests.conftest import RunningServer, upstream_file
-from tests.reasoning.builders import new_map, see
+from tests.helpers import detection, detections_message
+from tests.reasoning.builders import PLACES, new_map, see
 from vimantic.cli import app
 from vimantic.cli import commands  # noqa: F401  (registers the commands)
 from vimantic.service import Service
@@ -97,3 +98,22 @@ def test_reason_against_a_server(server: RunningServer) -> None:
     assert answer["closure"]["inferred"] > 0
     missing = runner.invoke(app, ["reason", "nowhere", "--server", server.url])
     assert missing.exit_code == 2 and "404" in missing.output
+
+
+def test_commands_on_the_embedded_store_keep_the_inferred_graph_fresh(tmp_path: Path) -> None:
+    """`vimantic ingest --data` reasons as a server would: the bathroom is inferred without `vimantic reason`."""
+    path = tmp_path / "data"
+    with Service.open(path) as service:
+        new_map(service)
+    x, y, size = PLACES["toilet"]
+    stream = tmp_path / "toilet.ndjson"
+    stream.write_text("\n".join(
+        json.dumps(detections_message(seq, detection("toilet", x, y, size[2] / 2, score=0.9, size=size), frame="map", pose=(x - 0.5, y, 0.0)))
+        for seq in (1, 2, 3)
+    ))
+    result = runner.invoke(app, ["ingest", "home", str(stream), "--data", str(path)])
+    assert result.exit_code == 0, result.output
+    with Service.open(path) as service:
+        assert service.kb.ask(
+            "ASK { GRAPH <https://w3id.org/vimantic/map/home/inferred> { <https://w3id.org/vimantic/map/home/room/bath> a <https://w3id.org/vimantic/ontology#Bathroom> } }"
+        )
