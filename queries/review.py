@@ -27,6 +27,7 @@ from kb import mapping
 from kb import vocabulary as v
 from kb.errors import InvalidInput, NotFound
 from kb.ontology import Vocabulary
+from kb.records import PAPER
 from kb.store import KnowledgeBase
 from queries.evidence import DEFAULT_INDEPENDENCE, belief
 from queries.explain import Trace
@@ -98,7 +99,8 @@ def review(
     class_iri = resolve_category(vocabulary, category)
     trace = Trace()
     iris = require_map(kb, map_id, trace)
-    gamma = read_settings(kb, iris, trace).gamma
+    settings = read_settings(kb, iris, trace)
+    gamma, paper = settings.gamma, settings.mode == PAPER
     if max_detections is None:
         max_detections = gamma
     navigator = Navigator.load(kb, iris, trace, robot_radius)
@@ -132,8 +134,13 @@ def review(
         if obj.score < max_score:
             reasons.append(f"low score {obj.score:.2f} < {max_score:.2f}")
         if obj.detections <= max_detections:
-            hidden = "" if obj.shown else f" (not shown{f': below γ = {gamma}' if obj.detections < gamma else ''})"
+            if paper:  # the paper's manager shows an object at γ detections
+                hidden = "" if obj.shown else f" (not shown{f': below γ = {gamma}' if obj.detections < gamma else ''})"
+            else:  # the default one shows it by its existence, below
+                hidden = ""
             reasons.append(f"few detections: {obj.detections} ≤ {max_detections}{hidden}")
+        if not paper and obj.existence is not None and obj.existence < settings.existence_threshold:
+            reasons.append(f"uncertain existence {obj.existence:.2f} < {settings.existence_threshold:.2f} (not shown)")
         conflicting = sum(c.detections for c in conflicts)
         if conflicting:
             reasons.append("conflicting detections: " + ", ".join(f"{c.label} ×{c.detections}" for c in conflicts))

@@ -62,3 +62,12 @@ def test_filters_and_thresholds(house: House) -> None:
     assert [i.object.box.x for i in cups.items] == [2.0]
     strict = review(kb, objects, "rev", max_score=0.5, max_detections=0)
     assert [i.object.category for i in strict.items] == ["vase", "bottle"]  # only the conflicts are left
+
+
+def test_in_the_default_mode_an_object_below_the_existence_threshold_is_listed_for_it_not_for_gamma(service: Service) -> None:
+    house = House(service, "fresh", BEHIND_A_WALL, settings={"mode": "default"})
+    house.place("bowl", 6.0, 1.0, n=1, score=0.95)  # seen once: its existence is below the threshold
+    (item,) = review(house.service.kb, house.service.objects, "fresh").items
+    assert not item.shown and item.object.existence is not None and item.object.existence < 0.8
+    assert "few detections: 1 ≤ 2" in item.reasons  # no word of γ: the default mode does not show by it
+    assert f"uncertain existence {item.object.existence:.2f} < 0.80 (not shown)" in item.reasons
