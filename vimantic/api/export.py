@@ -36,6 +36,13 @@ async def export(
     return Response(body, media_type=MEDIA_TYPES[format], headers={"Content-Disposition": f'attachment; filename="{filename}"'})
 
 
+def format_named_by(content_type: str | None) -> str:
+    """The import format a Content-Type names (text/turtle, application/rdf+xml, application/n-quads,
+    application/n-triples); Turtle for none or any other (curl's default form type included)."""
+    media_type = (content_type or "").split(";")[0].strip().lower()
+    return next((name for name, media in MEDIA_TYPES.items() if media == media_type), "turtle")
+
+
 @router.post(
     "/maps/{map_id}/import",
     dependencies=[Depends(require_writer)],
@@ -45,10 +52,12 @@ async def export(
 async def import_(
     request: Request,
     map_id: str = MapId,
-    format: str = Query("turtle", pattern=FORMAT_PATTERN),
+    format: str | None = Query(None, pattern=FORMAT_PATTERN, description="turtle, rdfxml, nquads, ntriples; default: from Content-Type, else turtle."),
     replace: bool = Query(False, description="Replace the map when it exists."),
     service: Service = Depends(get_service),
 ) -> dict[str, object]:
+    if format is None:
+        format = format_named_by(request.headers.get("content-type"))
     data = await request.body()
     future = await asyncio.to_thread(import_map, service.kb, map_id, data, format, replace=replace, invalidate=service.ingestion.invalidate)
     report = await committed(future)

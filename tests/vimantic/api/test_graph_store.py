@@ -125,6 +125,11 @@ def test_export_over_http_imports_back_as_the_same_map(client: httpx.Client) -> 
         copy = _triples(client.get("/store", params={"graph": "https://w3id.org/vimantic/map/copy"}))
         assert copy == sorted(t.replace("/map/anto", "/map/copy").replace('"anto"', '"copy"') for t in before)
     assert client.get("/maps/copy/objects").json()["count"] == 1
+    for fmt in ("rdfxml", "nquads"):  # without ?format, the Content-Type names it
+        exported = client.get("/maps/anto/export", params={"format": fmt})
+        typed = client.post("/maps/copy/import", params={"replace": "true"}, content=exported.content,
+                            headers={**AUTH, "Content-Type": exported.headers["content-type"]})
+        assert typed.status_code == 200 and typed.json()["source_map"] == "anto", typed.text
     conflict = client.post("/maps/copy/import", content=client.get("/maps/anto/export").content, headers=AUTH)
     assert conflict.status_code == 409
     assert client.get("/maps/anto/export", params={"format": "yaml"}).status_code == 422
