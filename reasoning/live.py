@@ -68,14 +68,19 @@ class LiveReasoning:
     >>> live.close(); kb.close()
     """
 
-    def __init__(self, kb: KnowledgeBase, ingestion: Ingestion, *, threshold: float = THRESHOLD, min_interval: float = 0.25) -> None:
+    def __init__(
+        self, kb: KnowledgeBase, ingestion: Ingestion, *, threshold: float = THRESHOLD, min_interval: float = 0.0, max_share: float = 0.25
+    ) -> None:
         self.kb = kb
         self.ingestion = ingestion
         self.threshold = threshold
         self.min_interval = min_interval
-        """Seconds between two reasoning jobs of one map while changes keep coming: the first change after a quiet
-        spell is reasoned over at once, a stream of changes at most this often, so that reasoning cannot take the
-        writer's time from ingestion under load."""
+        self.max_share = max_share
+        """While changes keep coming, a map's reasoning jobs take at most this share of the writer's time: the next
+        job starts no sooner than `job time × (1 − share) / share` after the last one started (3× a 14 ms job: 42 ms),
+        and never sooner than `min_interval`. The first change after a quiet spell is reasoned over at once. So a
+        map stays fresh within tens of milliseconds, and reasoning cannot take the writer's time from ingestion."""
+        self._last_job: dict[str, float] = {}
         self._last_start: dict[str, float] = {}
         self._maps: dict[str, _LiveMap] = {}
         self._pending: dict[str, list[ChangeEvent | None]] = {}
@@ -132,7 +137,7 @@ class LiveReasoning:
         return self.kb.writer.submit(job, rollback=lambda: self._maps.pop(map_id, None))
 
     def settled(self) -> Future[None]:
-        """Resolves once every reasoning job scheduled so far (queued, or waiting for `min_interval`) is committed."""
+        """Resolves once every reasoning job scheduled so far (queued, or waiting its turn) is committed."""
         with self._lock:
             waiting = list(self._scheduled.values())
         done: Future[None] = Future()
@@ -169,7 +174,7 @@ class LiveReasoning:
 
     def _schedule(self, map_id: str) -> Future[object]:
         """The map's pending reasoning job, queued unless one is pending already (bursts join it); queued at once
-        after a quiet spell, or `min_interval` after the map's last job otherwise."""
+        after a quiet spell, or once the map's last job has had its share otherwise (see `max_share`)."""
         with self._lock:
             pending = self._scheduled.get(map_id)
             if pending is not None:
@@ -177,7 +182,8 @@ class LiveReasoning:
             heard = time.perf_counter()
             proxy: Future[object] = Future()
             self._scheduled[map_id] = proxy
-            wait = self._last_start.get(map_id, float("-inf")) + self.min_interval - heard
+            spacing = max(self.min_interval, self._last_job.get(map_id, 0.0) * (1.0 - self.max_share) / self.max_share)
+            wait = self._last_start.get(map_id, float("-inf")) + spacing - heard
         proxy.add_done_callback(lambda _: self.fresh_seconds.append(time.perf_counter() - heard))
 
         def submit() -> None:
@@ -241,7 +247,8 @@ class LiveReasoning:
             log.exception("reasoning over map %r failed; it will be reloaded", map_id)
             raise
         finally:
-            self.job_seconds.append(time.perf_counter() - started)
+            self._last_job[map_id] = time.perf_counter() - started
+            self.job_seconds.append(self._last_job[map_id])
 
     def _load(self, iris: MapIris) -> _LiveMap:
         asserted = graph_triples(self.kb.store, iris.graph)
