@@ -6,12 +6,14 @@ commit fails the state is dropped and reloaded from the store, which stays the s
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field, replace
 
 from pyoxigraph import NamedNode
 
 from ingest.fusion import FusionContext
 from ingest.managers import ObjectManager, make_manager
+from ingest.object_writes import ObjectWrites
 from kb import maps
 from kb import ntriples as nt
 from kb.errors import NotFound
@@ -22,6 +24,8 @@ from ingest.rooms import RoomLocator
 from kb.records import PAPER, LayoutRecord, MapSettings, RobotRecord
 from kb.store import KnowledgeBase
 from kb import vocabulary as v
+
+log = logging.getLogger(__name__)
 
 
 @dataclass
@@ -44,7 +48,11 @@ class MapState:
     """Detections (robot, seq, index) linked to each object by batches not yet committed when `pending_commit` was
     read: a merge must relink them too, and the store cannot show them yet (see `ingest.pipeline`)."""
     pending_commit: int = -1
-    """The writer's commit count when `pending_links` was last emptied."""
+    """The writer's group (`Writer.segment`) when `pending_links` was last emptied."""
+    writes: ObjectWrites = field(default_factory=ObjectWrites.empty)
+    """What ingestion last wrote of each object, to coalesce object writes under load (see `ingest.object_writes`)."""
+    recovered: bool = False
+    """Whether loading the map repaired what an interrupted write left (orphan detections, objects behind)."""
 
     @classmethod
     def load(cls, kb: KnowledgeBase, map_id: str, context: FusionContext | None = None) -> MapState:
@@ -53,18 +61,19 @@ class MapState:
         Raises:
             NotFound: there is no such map.
         """
+        kb.writer.barrier()  # in a write job that may run while earlier ones commit: read what they wrote
         if context is None:
             context = FusionContext.load(kb, load_vocabulary(kb, v.OBJECT))
         iris = MapIris.of(map_id)
         if not maps.map_exists(kb, map_id):
             raise NotFound(f"there is no map {map_id!r}; create it with PUT /maps/{map_id}")
-        remove_orphan_detections(kb, iris)
+        orphans = remove_orphan_detections(kb, iris)
         settings = maps.read_settings(kb, iris)
         layout = maps.read_layout(kb, iris)
         next_object = maps.read_next_object(kb, iris)
         next_arrival = maps.read_next_arrival(kb, iris)
         manager = make_manager(settings, maps.read_objects(kb, iris), next_object, layout, context, read_last_looks(kb, iris))
-        return cls(
+        state = cls(
             iris=iris,
             settings=settings,
             layout=layout,
@@ -75,6 +84,24 @@ class MapState:
             next_arrival=next_arrival,
             arrival_written=next_arrival,
             context=context,
+            writes=ObjectWrites.empty(marked=objects_behind(kb, iris)),
+            recovered=orphans > 0,
+        )
+        if state.writes.marked:
+            state.catch_up(kb)
+        return state
+
+    def catch_up(self, kb: KnowledgeBase) -> None:
+        """Rebuild the objects of a map stored while object writes were coalesced (`vm:objectsBehind`): the service
+        stopped before it wrote them whole. Their counts are right; their values are rebuilt from the detections."""
+        from ingest.refuse import refuse_map  # refuse works on a MapState
+
+        report = kb.writer.run(lambda changes: refuse_map(kb, self, changes))
+        self.writes = ObjectWrites.empty()
+        self.recovered = True
+        log.warning(
+            "map %s: its objects were behind their detections (the service stopped while coalescing object writes); "
+            "rebuilt %d objects from %d detections, %d relinked", self.iris.map_id, report.objects, report.detections, report.relinked,
         )
 
     def is_duplicate(self, robot: str, seq: int) -> bool:
@@ -106,6 +133,12 @@ class MapState:
         manager.apply_settings(settings)
         manager.locate_touched()
         self.manager = manager
+
+
+def objects_behind(kb: KnowledgeBase, iris: MapIris) -> bool:
+    """Whether the map's counters say that some stored objects lag their detections (see `ingest.object_writes`)."""
+    rows = kb.select_named("ingest", "objects_behind", {"graph": NamedNode(iris.graph)})
+    return any(row["behind"] is True for row in rows)
 
 
 def read_last_looks(kb: KnowledgeBase, iris: MapIris) -> dict[str, float]:

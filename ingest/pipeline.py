@@ -7,6 +7,7 @@ change set; the writer commits both together or the state is reloaded.
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field, replace
 
 from pyoxigraph import NamedNode
@@ -77,6 +78,7 @@ def apply_batch(
     rejected: list[Rejected] | None = None,
     partial: bool = False,
     kb: KnowledgeBase | None = None,
+    coalesce: bool = False,
 ) -> BatchReport:
     """Apply `messages` (in order) to the map and record the statements to commit in `changes`.
 
@@ -84,6 +86,8 @@ def apply_batch(
         rejected: messages already refused by parsing; with `partial` False any refusal refuses the batch.
         partial: apply the messages that can be applied and report the others, instead of all or nothing.
         kb: the store, to relink the committed detections of objects that fusion merged into others.
+        coalesce: other clients' batches of the map are under way: objects written whole a moment ago get only their
+            count (see `ingest.object_writes`); False writes every touched and every lagging object whole.
 
     Raises:
         BatchRejected: something was refused and `partial` is False; nothing was changed.
@@ -137,22 +141,44 @@ def apply_batch(
         manager.end_frame()
     _record_detections(state, records, changes, kb)
     manager.locate_touched()
-    report.objects_touched = set(manager.touched)
+    caught_up = state.writes.record(state.iris, changes, manager.objects, manager.touched, coalesce=coalesce, now=time.monotonic())
+    report.objects_touched = manager.touched | caught_up
     report.robots_touched = robots_touched
-    for number in manager.touched:
-        obj = manager.objects.get(number)
-        statements = [] if obj is None else mapping.object_statements(state.iris, obj)
-        changes.replace(graph, state.iris.object(number), statements)
     for name in robots_touched:
         changes.replace(graph, state.iris.robot(name), mapping.robot_statements(state.iris, state.robots[name]))
-    if manager.next_number != state.counter_written or state.next_arrival != state.arrival_written:
-        report.objects_created = manager.next_number - state.counter_written
-        changes.replace(graph, state.iris.counters, mapping.counter_statements(state.iris, manager.next_number, state.next_arrival))
-        state.counter_written = manager.next_number
-        state.arrival_written = state.next_arrival
+    report.objects_created = manager.next_number - state.counter_written
+    write_counters(state, changes)
     for robot_name, seq in batch_seen:
         state.seen.setdefault(robot_name, set()).add(seq)
     return report
+
+
+def write_counters(state: MapState, changes: ChangeSet) -> None:
+    """Record the map's counters (and whether objects lag their detections) when they differ from what is stored."""
+    writes = state.writes
+    behind = bool(writes.behind)
+    if state.manager.next_number != state.counter_written or state.next_arrival != state.arrival_written or behind != writes.marked:
+        lines = mapping.counter_statements(state.iris, state.manager.next_number, state.next_arrival, objects_behind=behind)
+        changes.replace(state.iris.graph, state.iris.counters, lines)
+        state.counter_written = state.manager.next_number
+        state.arrival_written = state.next_arrival
+        writes.marked = behind
+
+
+def catch_up_objects(state: MapState, changes: ChangeSet) -> set[int]:
+    """Write whole every object whose stored values lag (the map is quiet, or the store closes); returns their
+    numbers."""
+    caught_up = state.writes.record(state.iris, changes, state.manager.objects, set(), coalesce=False, now=time.monotonic())
+    write_counters(state, changes)
+    return caught_up
+
+
+def flush_objects(state: MapState, changes: ChangeSet) -> set[int]:
+    """Write whole every object whose stored values lag (before a job that writes objects by other means: a new
+    layout or settings, a removal, a re-fusion); returns their numbers."""
+    flushed = state.writes.flush(state.iris, changes, state.manager.objects, time.monotonic())
+    write_counters(state, changes)
+    return flushed
 
 
 def _update_robot(robot: RobotRecord, pose: Pose, stamp: float) -> None:
@@ -208,15 +234,16 @@ def _record_detections(state: MapState, records: list[DetectionRecord], changes:
     earlier detections of objects merged away are relinked to the objects that took them over.
 
     Those earlier detections are in the store, or, when an earlier job of the same commit group linked them, only in
-    that job's change set, which this job cannot read: `state.pending_links` keeps them until the writer's commit
-    count says they are committed.
+    that job's change set, which this job cannot read: `state.pending_links` keeps them while the writer builds that
+    group (`Writer.segment`); the groups before it are in the store once `Writer.barrier` returns.
     """
     iris, merged = state.iris, state.manager.merged
-    commits = -1 if kb is None else kb.writer.commits
-    if commits != state.pending_commit:
+    segment = -1 if kb is None else kb.writer.segment
+    if segment != state.pending_commit:
         state.pending_links.clear()
-        state.pending_commit = commits
+        state.pending_commit = segment
     if merged and kb is not None:
+        kb.writer.barrier()
         for gone, keep in sorted(merged.items()):
             rows = kb.select(load_query("kb", "object_detection_links"), {"graph": NamedNode(iris.graph), "object": NamedNode(iris.object(gone))})
             keys = {iris.detection_key(str(row["detection"])) for row in rows} | set(state.pending_links.pop(gone, ()))

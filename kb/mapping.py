@@ -52,6 +52,8 @@ _SHOWN = nt.iri(v.SHOWN)
 _EXISTENCE = nt.iri(v.EXISTENCE)
 _CATEGORIES = nt.iri(v.CATEGORY_DISTRIBUTION)
 _FUSION_STATE = nt.iri(v.FUSION_STATE)
+_N_DETECTIONS = nt.iri(v.N_DETECTIONS)
+_BEHIND = nt.iri(v.OBJECTS_BEHIND)
 
 
 def pack_numbers(*values: float) -> str:
@@ -138,12 +140,15 @@ def settings_statements(iris: MapIris, settings: MapSettings) -> list[str]:
     ] + ([] if settings.camera is None else [nt.triple(node, _CAMERA, nt.string(pack_camera(settings.camera)))])
 
 
-def counter_statements(iris: MapIris, next_object: int, next_arrival: int | None = None) -> list[str]:
-    """The statements of the map's counters (replaced as a whole): the next object number, the next arrival."""
+def counter_statements(iris: MapIris, next_object: int, next_arrival: int | None = None, *, objects_behind: bool = False) -> list[str]:
+    """The statements of the map's counters (replaced as a whole): the next object number, the next arrival, and
+    `vm:objectsBehind true` while some objects' stored values lag their detections (see `object_count_statements`)."""
     node = nt.iri(iris.counters)
     lines = [nt.triple(node, nt.iri(v.NEXT_OBJECT), nt.integer(next_object))]
     if next_arrival is not None:
         lines.append(nt.triple(node, nt.iri(v.NEXT_ARRIVAL), nt.integer(next_arrival)))
+    if objects_behind:
+        lines.append(nt.triple(node, _BEHIND, nt.boolean(True)))
     return lines
 
 
@@ -185,7 +190,7 @@ def object_statements(iris: MapIris, obj: ObjectRecord) -> list[str]:
         nt.triple(node, _SY, nt.double(box.sy)),
         nt.triple(node, _SZ, nt.double(box.sz)),
         nt.triple(node, _SCORE, nt.double(obj.score)),
-        nt.triple(node, nt.iri(v.N_DETECTIONS), nt.integer(obj.detections)),
+        nt.triple(node, _N_DETECTIONS, nt.integer(obj.detections)),
         nt.triple(node, nt.iri(v.FIRST_SEEN), nt.datetime_from_stamp(obj.first_seen)),
         nt.triple(node, nt.iri(v.LAST_SEEN), nt.datetime_from_stamp(obj.last_seen)),
         nt.triple(node, _SHOWN, nt.boolean(obj.shown)),
@@ -199,6 +204,23 @@ def object_statements(iris: MapIris, obj: ObjectRecord) -> list[str]:
     if obj.state is not None:
         lines.append(nt.triple(node, _FUSION_STATE, nt.string(obj.state)))
     return lines
+
+
+def object_count_statements(iris: MapIris, written: list[str], number: int, detections: int) -> list[str]:
+    """`written` (an object's statements as last written whole by `object_statements`) with its `vm:nDetections`
+    set to `detections`: what a coalesced write stores, so that the count always equals the detections `vm:isPartOf`
+    the object while its other values wait for the next whole write.
+
+    >>> from dataclasses import replace
+    >>> iris = MapIris.of("m")
+    >>> obj = ObjectRecord(3, v.VM + "Cup", Box(1, 2, 0.8, 0, 0.1, 0.1, 0.1), 0.9, 2, 0.0, 1.0)
+    >>> lines = object_count_statements(iris, object_statements(iris, obj), 3, 5)
+    >>> [line for line in lines if "nDetections" in line] == [object_statements(iris, replace(obj, detections=5))[9]]
+    True
+    """
+    prefix = f"{nt.iri(iris.object(number))} {_N_DETECTIONS} "
+    count = nt.triple(nt.iri(iris.object(number)), _N_DETECTIONS, nt.integer(detections))
+    return [count if line.startswith(prefix) else line for line in written]
 
 
 def frame_statements(iris: MapIris, frame: FrameRecord) -> list[str]:

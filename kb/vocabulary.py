@@ -97,6 +97,7 @@ CATEGORY_DISTRIBUTION: Final = VM + "categoryDistribution"
 FUSION_STATE: Final = VM + "fusionState"
 ARRIVAL: Final = VM + "arrival"
 NEXT_ARRIVAL: Final = VM + "nextArrival"
+OBJECTS_BEHIND: Final = VM + "objectsBehind"
 
 # Datatypes
 XSD_DOUBLE: Final = XSD + "double"

@@ -20,6 +20,7 @@ Each result keeps, per category, the log-likelihood ratio every object contribut
 from __future__ import annotations
 
 import math
+import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Literal
@@ -110,7 +111,12 @@ def _bayes(room: RoomEvidence, priors: Priors, ancestors: Mapping[str, frozenset
         ordered = tuple(sorted(objects, key=lambda o: (-o.detections, o.id)))
         for k in categories:
             p = likelihoods.get(k, 0.0)
-            ratio = math.log((weight * p + (1.0 - weight) * prior) / prior)
+            mixed = weight * p + (1.0 - weight) * prior
+            if mixed <= 0.0:
+                # Many objects of a class (doubt below 1e-16) round w_c to 1; where P(k | c) is 0 the mixture's
+                # value is then doubt·π, not 0 (log(0) raised, and live reasoning reloaded the map every job).
+                mixed = max(doubt * prior, sys.float_info.min)
+            ratio = math.log(mixed / prior)
             log_scores[k] += ratio
             contributions[k].append(Contribution(class_iri, ordered, weight, p, ratio))
     return Posterior("bayes", _normalise(categories, log_scores), _sorted(contributions))
