@@ -109,7 +109,7 @@ def _time_http(http: httpx.Client, path: str, cases: list[dict[str, object]]) ->
 
 def _dump(store_path: Path) -> tuple[bytes, int]:
     store = Store.read_only(str(store_path))
-    graphs = [NamedNode(v.ONTOLOGY_IRI), NamedNode(MapIris.of(MAP).graph)]
+    graphs = [NamedNode(v.ONTOLOGY_IRI), NamedNode(v.SUBCLASSES_IRI), NamedNode(MapIris.of(MAP).graph)]
     quads = [q for g in graphs for q in store.quads_for_pattern(None, None, None, g)]
     data = serialize(quads, format=RdfFormat.N_QUADS) or b""
     del store

@@ -22,11 +22,13 @@ from pyoxigraph import (
     RdfFormat,
     Store,
     Variable,
+    serialize,
 )
 
+from kb import vocabulary
 from kb.errors import QuerySyntaxError, StoreUnavailable
 from kb.queryfiles import load_query
-from kb.vocabulary import ONTOLOGY_IRI, VM
+from kb.vocabulary import ONTOLOGY_IRI, SUBCLASSES_IRI, VM
 from kb.writer import Writer
 from ontologies import TBOX_FILES, ontology_file
 
@@ -177,10 +179,43 @@ def python_value(term: Any) -> Any:
     return str(term)
 
 
+_TBOX_LAYOUT = b"ontology+subclasses v1"
+"""Part of the T-box digest: a change in what `_load_tbox` writes reloads stores made before it."""
+
+
+def _write_subclasses(store: Store, tbox: NamedNode) -> None:
+    """Fill `SUBCLASSES_IRI` with the reflexive, transitive closure of `rdfs:subClassOf` between the T-box's named
+    classes (what RDFS entails: rdfs10, rdfs11)."""
+    sub_class_of = NamedNode(vocabulary.SUBCLASS_OF)
+    parents: dict[NamedNode, set[NamedNode]] = {}
+    for quad in store.quads_for_pattern(None, sub_class_of, None, tbox):
+        if isinstance(quad.subject, NamedNode) and isinstance(quad.object, NamedNode):
+            parents.setdefault(quad.subject, set()).add(quad.object)
+            parents.setdefault(quad.object, set())
+    for quad in store.quads_for_pattern(None, NamedNode(vocabulary.TYPE), NamedNode(vocabulary.OWL + "Class"), tbox):
+        if isinstance(quad.subject, NamedNode):
+            parents.setdefault(quad.subject, set())
+    ancestors: dict[NamedNode, set[NamedNode]] = {}
+
+    def above(cls: NamedNode, path: frozenset[NamedNode]) -> set[NamedNode]:
+        if cls not in ancestors:
+            found = {cls}
+            for parent in parents[cls]:
+                if parent not in path:  # a cycle (equivalent classes) ends here
+                    found |= above(parent, path | {parent})
+            ancestors[cls] = found
+        return ancestors[cls]
+
+    graph = NamedNode(SUBCLASSES_IRI)
+    store.update(f"DROP SILENT GRAPH <{SUBCLASSES_IRI}>")
+    quads = [Quad(cls, sub_class_of, ancestor, graph) for cls in sorted(parents, key=str) for ancestor in sorted(above(cls, frozenset({cls})), key=str)]
+    store.load(serialize(quads, format=RdfFormat.N_QUADS), format=RdfFormat.N_QUADS)
+
+
 def _load_tbox(store: Store) -> None:
     """Load the packaged T-box files into the ontology graph, replacing them when a packaged file changed."""
     sources = [ontology_file(name).read_bytes() for name in TBOX_FILES]
-    digest = hashlib.sha256(b"\0".join(sources)).hexdigest()
+    digest = hashlib.sha256(b"\0".join([_TBOX_LAYOUT, *sources])).hexdigest()
     graph = NamedNode(ONTOLOGY_IRI)
     current = list(store.quads_for_pattern(graph, _SOURCE_HASH, None, graph))
     if current and current[0].object.value == digest:
@@ -189,5 +224,6 @@ def _load_tbox(store: Store) -> None:
     store.update(f"DROP SILENT GRAPH <{ONTOLOGY_IRI}>")
     for data in sources:
         store.load(data, format=RdfFormat.TURTLE, to_graph=graph)
+    _write_subclasses(store, graph)
     # Written last: a crash half-way leaves no hash, and the next open loads the T-box again.
     store.add(Quad(graph, _SOURCE_HASH, Literal(digest), graph))

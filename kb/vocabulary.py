@@ -20,6 +20,10 @@ GEO: Final = "http://www.opengis.net/ont/geosparql#"
 BOT: Final = "https://w3id.org/bot#"
 
 ONTOLOGY_IRI: Final = "https://w3id.org/vimantic/ontology"
+SUBCLASSES_IRI: Final = ONTOLOGY_IRI + "/subclasses"
+"""The graph of every `c rdfs:subClassOf d` the T-box entails between named classes (reflexive, transitive), so that
+queries ask one triple pattern instead of the path `rdfs:subClassOf*`, which Oxigraph plans badly when the class is a
+bound value (hundreds of milliseconds instead of one)."""
 """The T-box's ontology IRI, which is also the named graph it is loaded into."""
 
 MAP_BASE: Final = "https://w3id.org/vimantic/map/"

@@ -122,4 +122,4 @@ def test_an_unreachable_store_is_a_clear_store_unavailable(stopped_server: str) 
 
 def test_the_map_iris_of_a_remote_map_are_the_same(remote_kb: KnowledgeBase) -> None:
     Ingestion(remote_kb).put_map("anto", layout()).result(30)
-    assert remote_kb.graph_names() == [MapIris.of("anto").graph, "https://w3id.org/vimantic/ontology"]
+    assert remote_kb.graph_names() == [MapIris.of("anto").graph, "https://w3id.org/vimantic/ontology", "https://w3id.org/vimantic/ontology/subclasses"]

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 import rdflib
+from pyoxigraph import NamedNode
 from rdflib.namespace import OWL, RDF, RDFS
 
 from ingest import Ingestion, parse_body
@@ -30,8 +31,19 @@ def test_the_ontology_parses_and_every_class_has_a_label() -> None:
 
 
 def test_a_new_store_holds_the_tbox_in_its_own_graph(kb: KnowledgeBase) -> None:
-    assert kb.graph_names() == [ONTOLOGY_IRI]
+    assert kb.graph_names() == [ONTOLOGY_IRI, ONTOLOGY_IRI + "/subclasses"]
     assert kb.ask("ASK { GRAPH <https://w3id.org/vimantic/ontology> { <https://w3id.org/vimantic/ontology#Bottle> ?p ?o } }")
+
+
+def test_the_subclass_graph_holds_the_reflexive_transitive_closure(kb: KnowledgeBase) -> None:
+    closure = "SELECT ?super ?c WHERE { GRAPH <https://w3id.org/vimantic/ontology/subclasses> { ?c rdfs:subClassOf ?super } }"
+    path = "SELECT ?super ?c WHERE { GRAPH <https://w3id.org/vimantic/ontology> { ?c rdfs:subClassOf* ?super . ?c a owl:Class } }"
+    prefixes = "PREFIX rdfs: <http://www.w3.org/2000/01/rdf-schema#> PREFIX owl: <http://www.w3.org/2002/07/owl#> "
+    for name in ("Furniture", "Object", "Bottle"):
+        bound = {"super": NamedNode(f"https://w3id.org/vimantic/ontology#{name}")}
+        assert {r["c"] for r in kb.select(prefixes + closure, bound)} >= {r["c"] for r in kb.select(prefixes + path, bound)}
+    assert {r["c"] for r in kb.select(prefixes + closure, {"super": NamedNode("https://w3id.org/vimantic/ontology#Bottle")})} == {
+        "https://w3id.org/vimantic/ontology#Bottle"}
 
 
 def test_the_tbox_is_loaded_once_not_on_every_open(tmp_path: Path) -> None:

@@ -125,7 +125,7 @@ def test_the_default_graph_is_the_union_unless_the_protocol_or_from_names_it(cli
 def test_named_graph_uri_limits_the_graphs_a_query_sees(client: httpx.Client) -> None:
     graphs = "SELECT DISTINCT ?g WHERE { GRAPH ?g { ?s ?p ?o } } ORDER BY ?g"
     # every graph: the map, the T-box, and the map's inferences once the reasoner has written them
-    assert {MAP, TBOX} <= {r["g"] for r in _bindings(client.get("/sparql", params={"query": graphs}))} <= {MAP, TBOX, MAP + "/inferred"}
+    assert {MAP, TBOX} <= {r["g"] for r in _bindings(client.get("/sparql", params={"query": graphs}))} <= {MAP, TBOX, TBOX + "/subclasses", MAP + "/inferred"}
     named = client.get("/sparql", params={"query": graphs, "named-graph-uri": MAP})
     assert [r["g"] for r in _bindings(named)] == [MAP]
     form = client.post("/sparql", data={"query": graphs, "named-graph-uri": TBOX})
@@ -236,7 +236,7 @@ def test_get_without_a_query_is_the_service_description(client: httpx.Client, se
         sd = rdflib.Namespace("http://www.w3.org/ns/sparql-service-description#")
         endpoint = rdflib.URIRef(f"{server.url}/sparql")
         assert (endpoint, rdflib.RDF.type, sd.Service) in graph and (endpoint, sd.feature, sd.UnionDefaultGraph) in graph
-        assert {MAP, TBOX} <= {str(n) for n in graph.objects(None, sd.name)} <= {MAP, TBOX, MAP + "/inferred"}
+        assert {MAP, TBOX} <= {str(n) for n in graph.objects(None, sd.name)} <= {MAP, TBOX, TBOX + "/subclasses", MAP + "/inferred"}
     assert client.get("/sparql", headers={"Accept": "application/ld+json"}).json()
 
 
