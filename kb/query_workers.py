@@ -37,10 +37,13 @@ GRACE = 0.25
 
 def _worker_main(conn: Connection, memory_limit: int | None) -> None:
     """The loop of a worker process: (snapshot path, request) in, ("ok", answer) or ("error", kind, text) out."""
+    import os
     import resource
 
     from pyoxigraph import Store
 
+    # Client queries take what CPU ingestion leaves: a runaway query on a small machine must not slow the writer.
+    os.nice(10)
     if memory_limit:
         resource.setrlimit(resource.RLIMIT_AS, (memory_limit, memory_limit))
     store: Any = None

@@ -265,7 +265,9 @@ class RobotSession:
     async def _outcome(self, item: _Pending) -> dict[str, Any]:
         assert item.write is not None
         try:
-            report = await _committed(item.write)
+            # A write already committed is answered at once: awaiting a finished future still costs event-loop
+            # round trips (wrap_future, shield), and under load the writer resolves many at a time.
+            report = item.write.result() if item.write.done() else await _committed(item.write)
         except BatchRejected as error:
             return {"error": f"{error.rejected[0].error}; the message was not stored", "seq": item.seq}
         except NotFound as error:
