@@ -1,8 +1,10 @@
 """Change events: what a committed write changed in a map, for the parts that follow the map live.
 
-Listeners (room reasoning, the web page's live feed, robots subscribed over rosbridge) are called in the
-writer thread right after the commit, so they must only note the change and hand real work to another
-thread or queue another write job; an exception in a listener is logged and never reaches the writer.
+Listeners (room reasoning, the web page's live feed, robots subscribed over rosbridge) are called right after
+the commit, in the writer's committer thread (`kb.writer`: commits run there while the writer thread runs the
+next jobs; every listener of a group runs before a job submitted without `overlap` starts), so they must only
+note the change and hand real work to another thread or queue another write job; an exception in a listener is
+logged and never reaches the writer.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Freshness: each map's inferred graph follows every committed change, incrementally.
 
-`LiveReasoning` listens to the ingestion's change feed. A change event (heard in the writer thread, right after a
+`LiveReasoning` listens to the ingestion's change feed. A change event (heard in the writer's committer thread, right after a
 commit) carries the statements the job committed; the listener only notes them and queues one reasoning write job
 per map (a burst of events while one is pending joins it). The job, in the writer thread like every write:
 

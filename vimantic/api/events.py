@@ -152,7 +152,7 @@ class LiveFeed:
                 self.leave(subscriber)
 
     def _heard(self, event: ChangeEvent) -> None:
-        # The writer thread: hand over and return at once.
+        # The writer's committer thread: hand over and return at once.
         with contextlib.suppress(RuntimeError):  # the loop has closed: nobody is listening any more
             self._loop.call_soon_threadsafe(self._deliver, event)
 

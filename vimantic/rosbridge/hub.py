@@ -1,6 +1,6 @@
 """Publishing each map's room scores and objects in rooms to its rosbridge sessions after every committed change.
 
-The ingestion's change feed calls `_heard` in the writer thread; it only hands the map id to the event loop
+The ingestion's change feed calls `_heard` in the writer's committer thread; it only hands the map id to the event loop
 (`call_soon_threadsafe`). There, one refresh per map at a time reads the map's messages (in a worker thread),
 compares them with what was last sent, and publishes the rooms that changed to the sessions that want them.
 Changes that arrive during a refresh are merged into one more refresh. A session that subscribes gets the
@@ -99,7 +99,7 @@ class RosbridgeHub:
 
     # ---------------------------------------------------------------- changes
     def _heard(self, event: ChangeEvent) -> None:
-        # The writer thread: hand over and return at once.
+        # The writer's committer thread: hand over and return at once.
         with contextlib.suppress(RuntimeError):  # the loop has closed: nobody is listening any more
             self._loop.call_soon_threadsafe(self._changed, event.map_id)
 
@@ -123,7 +123,7 @@ class RosbridgeHub:
             while map_id in self._dirty and self._listened(map_id):
                 self._dirty.discard(map_id)
                 try:
-                    # First behind the change's other listeners (they run in the writer thread before its next
+                    # First behind the change's other listeners (they run in the writer's committer thread before its next
                     # job), so that the reasoning has scheduled its job; then until that job is committed.
                     await asyncio.wrap_future(self._service.kb.writer.submit(_nothing))
                     if self._service.reasoning is not None:
