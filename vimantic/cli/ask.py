@@ -9,8 +9,8 @@ from typing import Any
 import typer
 from rich.table import Table
 
-from vimantic.cli.backend import CommandError, open_backend
-from vimantic.cli.find import candidates_table, parse_point, places_table
+from vimantic.cli.backend import open_backend
+from vimantic.cli.find import candidates_table, places_table, start_of
 from vimantic.cli.output import console, reporting
 
 
@@ -42,13 +42,7 @@ def ask(
     then), 2 when the words are not understood or the input is bad.
     """
     with reporting():
-        if (robot is None) == (start is None):
-            raise CommandError("give exactly one of --robot NAME or --from X,Y")
-        body: dict[str, object] = {"text": text, "limit": limit, "semantic": semantic, "explain": explain}
-        if robot is not None:
-            body["robot"] = robot
-        else:
-            body["from"] = parse_point(start)  # type: ignore[arg-type]
+        body: dict[str, object] = {"text": text, "limit": limit, "semantic": semantic, "explain": explain, **start_of(robot, start)}
         backend = open_backend(data, server, token)
         try:
             answer = backend.request("POST", f"/maps/{map_id}/tasks/ask", json=body).json()

@@ -22,6 +22,13 @@ def parse_point(text: str, option: str = "--from") -> dict[str, float]:
     return {"x": x, "y": y}
 
 
+def start_of(robot: str | None, start: str | None) -> dict[str, object]:
+    """The task body's start: `{"robot": NAME}` or `{"from": {x, y}}`; exactly one of --robot and --from."""
+    if (robot is None) == (start is None):
+        raise CommandError("give exactly one of --robot NAME or --from X,Y")
+    return {"robot": robot} if robot is not None else {"from": parse_point(start)}  # type: ignore[arg-type]
+
+
 def _metres(value: float | None) -> str:
     return "unreachable" if value is None else f"{value:.2f}"
 
@@ -68,13 +75,7 @@ def find(
     Exit 0 when a candidate is found, 1 when none is (likely places are printed then), 2 on bad input.
     """
     with reporting():
-        if (robot is None) == (start is None):
-            raise CommandError("give exactly one of --robot NAME or --from X,Y")
-        body: dict[str, object] = {"category": category, "limit": limit, "miss_penalty": miss_penalty, "explain": explain}
-        if robot is not None:
-            body["robot"] = robot
-        else:
-            body["from"] = parse_point(start)  # type: ignore[arg-type]
+        body: dict[str, object] = {"category": category, "limit": limit, "miss_penalty": miss_penalty, "explain": explain, **start_of(robot, start)}
         if room is not None:
             body["room"] = room
         if robot_radius is not None:

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import typer
 
-from vimantic.cli.backend import CommandError, open_backend
-from vimantic.cli.find import candidates_table, parse_point, places_table
+from vimantic.cli.backend import open_backend
+from vimantic.cli.find import candidates_table, places_table, start_of
 from vimantic.cli.output import console, reporting
 
 
@@ -30,13 +30,7 @@ def find_for(
     Exit 0 when a candidate is found, 1 when none is (likely places are printed then), 2 on bad input.
     """
     with reporting():
-        if (robot is None) == (start is None):
-            raise CommandError("give exactly one of --robot NAME or --from X,Y")
-        body: dict[str, object] = {"function": function, "limit": limit, "explain": explain}
-        if robot is not None:
-            body["robot"] = robot
-        else:
-            body["from"] = parse_point(start)  # type: ignore[arg-type]
+        body: dict[str, object] = {"function": function, "limit": limit, "explain": explain, **start_of(robot, start)}
         if room is not None:
             body["room"] = room
         backend = open_backend(data, server, token)

@@ -9,7 +9,7 @@ from pathlib import Path
 import typer
 
 from vimantic.cli.backend import CommandError, open_backend
-from vimantic.cli.find import parse_point
+from vimantic.cli.find import parse_point, start_of
 from vimantic.cli.output import console, reporting
 
 
@@ -83,13 +83,7 @@ def path(
 ) -> None:
     """The shortest path and its length (grid, else rooms and doors). Exit 1 when the goal cannot be reached."""
     with reporting():
-        if (robot is None) == (start is None):
-            raise CommandError("give exactly one of --robot NAME or --from X,Y")
-        body: dict[str, object] = {"to": parse_point(to, "--to")}
-        if robot is not None:
-            body["robot"] = robot
-        else:
-            body["from"] = parse_point(start, "--from")  # type: ignore[arg-type]
+        body: dict[str, object] = {**start_of(robot, start), "to": parse_point(to, "--to")}
         if robot_radius is not None:
             body["robot_radius"] = robot_radius
         backend = open_backend(data, server, token)
