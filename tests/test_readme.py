@@ -79,7 +79,8 @@ BLOCKS = blocks()
 
 def localised(block: Block, address: str, tmp: Path) -> str:
     """The block as it runs here: this test's server, interpreter and temporary directory."""
-    text = block.body.replace(README_ADDRESS, address).replace(".venv/bin/", BIN + "/").replace("/tmp/", f"{tmp}/")
+    # /tmp/ first: the interpreter's own directory may lie under /tmp (a clone there), and must stay as it is.
+    text = block.body.replace(README_ADDRESS, address).replace("/tmp/", f"{tmp}/").replace(".venv/bin/", BIN + "/")
     if block.lang == "bash":
         text = "\n".join(line if "%{http_code}" in line else line.replace("curl -s ", "curl -sf ") for line in text.split("\n"))
     return text
