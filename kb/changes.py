@@ -54,10 +54,22 @@ class ChangeSet:
                 appended.pop(line, None)
 
     def insert(self, graph: str, statements: Iterable[str]) -> None:
-        self.inserts.setdefault(graph, {}).update(dict.fromkeys(statements))
+        """Add `statements` to `graph`, also when an earlier job of the same group deleted them."""
+        self._add(self.inserts, graph, statements)
 
     def append(self, graph: str, statements: Iterable[str]) -> None:
-        self.appends.setdefault(graph, {}).update(dict.fromkeys(statements))
+        """Like `insert`, for statements about resources never replaced as a whole (see the class)."""
+        self._add(self.appends, graph, statements)
+
+    def _add(self, into: dict[str, Statements], graph: str, statements: Iterable[str]) -> None:
+        added = dict.fromkeys(statements)
+        into.setdefault(graph, {}).update(added)
+        deleted = self.deletes.get(graph)
+        if deleted:
+            # A later add wins over an earlier delete; it matters for appends, which may be bulk-loaded before
+            # the transaction that runs the deletes.
+            for text in added:
+                deleted.pop(text, None)
 
     def drop_graph(self, graph: str) -> None:
         self.drops.append(graph)

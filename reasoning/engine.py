@@ -62,9 +62,9 @@ class Materialization:
         self._literal_predicates = schema.literal_subject_predicates
         self._literal_classes = schema.literal_subject_classes
         self._type_rules = schema.property_rules_on_type
-        self._journal: set[Triple3] | None = None
-        self.current: set[Triple3] | None = None
-        """The output as last returned, once `track` was called."""
+        self._journal: tuple[Pairs, Types] | None = None
+        self._current_pairs: Pairs | None = None
+        self._current_types: Types | None = None
         # The background is closed already (owlrl's closure of the T-box): it enters the state without rules.
         self.background = set(background)
         self.background_pairs, self.background_types = _group(self.background)
@@ -120,12 +120,6 @@ class Materialization:
             found.update((s, p, o) for s, o in rest if s[0] == "<" and o[0] != "_")
         return found
 
-    def _is_output(self, t: Triple3) -> bool:
-        s, p, o = t
-        if s[0] != "<" or p[0] == "_" or o[0] == "_" or t in self.background:
-            return False
-        return not self.is_asserted(t)
-
     def out(self, p: str) -> dict[str, set[str]]:
         """{subject: objects} of a property (built on first use)."""
         index = self._out.get(p)
@@ -157,51 +151,107 @@ class Materialization:
 
         Without `track`, "removed" holds every touched statement that is not output (a superset of what left it).
         """
-        self._journal = journal = set()
+        # The journal: every statement whose presence changed, grouped like the state so that the output delta is
+        # set algebra per property and class rather than a test per statement.
+        journal_pairs: Pairs = defaultdict(set)
+        journal_types: Types = defaultdict(set)
+        self._journal = (journal_pairs, journal_types)
         try:
             gone: list[Triple3] = []
             for t in asserted_out:
                 if self.is_asserted(t):
                     self._unassert(t)
-                    journal.add(t)
+                    _note(journal_pairs, journal_types, t)
                     if not self.is_base(t):
                         gone.append(t)
             for t in materialised_out:
                 if t in self.materialised:
                     self.materialised.discard(t)
-                    journal.add(t)
+                    _note(journal_pairs, journal_types, t)
                     if not self.is_base(t):
                         gone.append(t)
             if gone:
                 self._retract(gone)
-            fresh: list[Triple3] = []
-            for t in asserted_in:
-                if not self.is_asserted(t):
-                    self._assert(t)
-                    journal.add(t)
-                    fresh.append(t)
+            fresh_pairs, fresh_types = _group(asserted_in)
+            for q, ps in list(fresh_pairs.items()):
+                have = self.asserted_pairs[q]
+                new = ps - have
+                if new:
+                    have |= new
+                    journal_pairs[q] |= new
+                    fresh_pairs[q] = new
+                else:
+                    del fresh_pairs[q]
+            for c, ss in list(fresh_types.items()):
+                have = self.asserted_types[c]
+                new = ss - have
+                if new:
+                    have |= new
+                    journal_types[c] |= new
+                    fresh_types[c] = new
+                else:
+                    del fresh_types[c]
             for t in materialised_in:
                 if t not in self.materialised:
                     self.materialised.add(t)
-                    journal.add(t)
-                    fresh.append(t)
-            if fresh:
-                self.add(fresh)
+                    _note(journal_pairs, journal_types, t)
+                    _note(fresh_pairs, fresh_types, t)
+            if fresh_pairs or fresh_types:
+                self._saturate(fresh_pairs, fresh_types)
         finally:
             self._journal = None
-        now = {t for t in journal if t in self and self._is_output(t)}
-        if self.current is None:
-            return now, journal - now
-        added = now - self.current
-        removed = (journal - now) & self.current
-        self.current |= added
-        self.current -= removed
+        return self._delta(journal_pairs, journal_types)
+
+    def _delta(self, journal_pairs: Pairs, journal_types: Types) -> tuple[set[Triple3], set[Triple3]]:
+        """The output statements that entered and left among the journalled ones: a statement is output when it
+        holds, is neither asserted nor background, has an IRI subject and no blank node."""
+        added: set[Triple3] = set()
+        removed: set[Triple3] = set()
+        tracking = self._current_pairs is not None and self._current_types is not None
+        for p, touched in journal_pairs.items():
+            now = touched & self.pairs.get(p, _EMPTY)
+            now -= self.asserted_pairs.get(p, _EMPTY)
+            now -= self.background_pairs.get(p, _EMPTY)
+            now = {x for x in now if x[0][0] == "<" and x[1][0] != "_"} if p[0] != "_" else set()
+            if tracking:
+                current = self._current_pairs.setdefault(p, set())  # type: ignore[union-attr]
+                plus, minus = now - current, (touched - now) & current
+                current |= plus
+                current -= minus
+            else:
+                plus, minus = now, touched - now
+            added.update((s, p, o) for s, o in plus)
+            removed.update((s, p, o) for s, o in minus)
+        for c, touched in journal_types.items():
+            now = touched & self.members.get(c, _EMPTY)
+            now -= self.asserted_types.get(c, _EMPTY)
+            now -= self.background_types.get(c, _EMPTY)
+            now = {x for x in now if x[0] == "<"} if c[0] != "_" else set()
+            if tracking:
+                current = self._current_types.setdefault(c, set())  # type: ignore[union-attr]
+                plus, minus = now - current, (touched - now) & current
+                current |= plus
+                current -= minus
+            else:
+                plus, minus = now, touched - now
+            added.update((s, TYPE, c) for s in plus)
+            removed.update((s, TYPE, c) for s in minus)
         return added, removed
+
+    @property
+    def current(self) -> set[Triple3] | None:
+        """The output as last returned, once `track` was called."""
+        if self._current_pairs is None or self._current_types is None:
+            return None
+        found = {(s, p, o) for p, ps in self._current_pairs.items() for s, o in ps}
+        found.update((s, TYPE, c) for c, ss in self._current_types.items() for s in ss)
+        return found
 
     def track(self) -> set[Triple3]:
         """Start keeping the output set, so that `update` returns exact differences; returns the output."""
-        self.current = self.output()
-        return self.current
+        output = self.output()
+        self._current_pairs, self._current_types = _group(output)
+        return output
 
     def _assert(self, t: Triple3) -> None:
         if t[1] == TYPE:
@@ -293,7 +343,7 @@ class Materialization:
                 known |= fresh
                 new_types[c] = fresh
                 if journal is not None:
-                    journal.update((s, TYPE, c) for s in fresh)
+                    journal[1][c] |= fresh
         for p, ps in pairs.items():
             known = self.pairs[p]
             fresh = ps - known
@@ -309,7 +359,7 @@ class Materialization:
                 for s, o in fresh:
                     inn[o].add(s)
             if journal is not None:
-                journal.update((s, p, o) for s, o in fresh)
+                journal[0][p] |= fresh
         return new_pairs, new_types
 
     def _remove(self, pairs: Pairs, types: Types) -> None:
@@ -318,7 +368,7 @@ class Materialization:
             if subjects:
                 self.members[c] -= subjects
                 if journal is not None:
-                    journal.update((s, TYPE, c) for s in subjects)
+                    journal[1][c] |= subjects
         for p, ps in pairs.items():
             if not ps:
                 continue
@@ -334,7 +384,7 @@ class Materialization:
                     if not inn[o]:
                         del inn[o]
             if journal is not None:
-                journal.update((s, p, o) for s, o in ps)
+                journal[0][p] |= ps
 
     # ------------------------------------------------------------------------------------------- rules
     def _consequences(self, pairs: Pairs, types: Types) -> tuple[Pairs, Types]:
@@ -513,6 +563,13 @@ class Materialization:
             if value == o and s in self.members.get(restriction, _EMPTY):
                 return True
         return False
+
+
+def _note(pairs: Pairs, types: Types, t: Triple3) -> None:
+    if t[1] == TYPE:
+        types[t[2]].add(t[0])
+    else:
+        pairs[t[1]].add((t[0], t[2]))
 
 
 def _group(triples: Iterable[Triple3]) -> tuple[Pairs, Types]:

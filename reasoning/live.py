@@ -39,7 +39,7 @@ from reasoning.materialise import materialised_statements
 from reasoning.model import THRESHOLD
 from reasoning.priors import Priors, load_priors
 from reasoning.tbox import TBox, load_tbox
-from reasoning.terms import Triple3, canonical, graph_triples
+from reasoning.terms import Triple3, canonical, graph_triples, line
 
 if TYPE_CHECKING:  # reasoning reads the ingestion's feed; it needs nothing else of the ingest layer
     from ingest.events import ChangeEvent
@@ -232,10 +232,7 @@ class LiveReasoning:
                 out_added, out_removed = state.engine.update(
                     asserted_out=removed, asserted_in=added, materialised_out=m_out, materialised_in=m_in
                 )
-                if out_removed:
-                    changes.delete(iris.inferred, inferred_lines(out_removed))
-                if out_added:
-                    changes.insert(iris.inferred, inferred_lines(out_added))
+                _write_delta(changes, iris.inferred, out_added, out_removed)
             report = check(state.engine)
             with self._lock:
                 self._reports[map_id] = report
@@ -274,6 +271,21 @@ class LiveReasoning:
         gone, new = state.materialised - now, now - state.materialised
         state.materialised = now
         return gone, new
+
+
+def _write_delta(changes: ChangeSet, graph: str, added: set[Triple3], removed: set[Triple3]) -> None:
+    """The inferred graph's change: what left it deleted; what entered it appended when its subject lost nothing.
+
+    Appends may go through the bulk loader, before the transaction (see `kb.writer`): that is safe here because a
+    subject that also lost statements changes inside the transaction (no reader sees a room with its old and its new
+    category), and because every map's inferred graph is rebuilt from the map when reasoning starts, so a crash
+    between the two leaves nothing stale. Most of a batch's entailments are about its new detections."""
+    if removed:
+        changes.delete(graph, [line(t) for t in removed])
+    if added:
+        touched = {t[0] for t in removed}
+        changes.insert(graph, [line(t) for t in added if t[0] in touched])
+        changes.append(graph, [line(t) for t in added if t[0] not in touched])
 
 
 def _chain(done: Future[object], proxy: Future[object]) -> None:

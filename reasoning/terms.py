@@ -40,19 +40,57 @@ def from_pyoxigraph(triples: Iterable[Triple | Quad]) -> Iterator[Triple3]:
         yield str(t.subject), str(t.predicate), str(t.object)
 
 
+_DOUBLE_SUFFIX = f'"^^<{v.XSD_DOUBLE}>'
+_INTEGER_SUFFIX = f'"^^<{v.XSD_INTEGER}>'
+
+
+def _is_canonical(o: str) -> bool:
+    """Whether Oxigraph serialises the object term exactly as written: an IRI, a plain string with nothing to
+    escape, an integer without leading zeros, a double as Python's repr writes it in plain decimal notation (Rust
+    and Python both print the shortest digits that round-trip; they differ only on exponents and a trailing ".0")."""
+    first = o[0]
+    if first == "<":
+        return True
+    if first != '"' or "\\" in o:
+        return False  # a blank node (Oxigraph gives it a fresh label) or an escape
+    if o[-1] == '"':
+        return o.isprintable() and not any("\x7f" <= c <= "\x9f" for c in o)
+    if o.endswith(_DOUBLE_SUFFIX):
+        lexical = o[1 : -len(_DOUBLE_SUFFIX)]
+        return "." in lexical and "e" not in lexical and lexical[-1] != "0" and repr(float(lexical)) == lexical
+    if o.endswith(_INTEGER_SUFFIX):
+        lexical = o[1 : -len(_INTEGER_SUFFIX)]
+        digits = lexical[1:] if lexical[:1] == "-" else lexical
+        return digits.isascii() and digits.isdigit() and (digits[0] != "0" or lexical == "0")
+    return False
+
+
 def canonical(lines: Iterable[str]) -> list[Triple3]:
-    """Parse N-Triples lines and return their triples in Oxigraph's serialisation.
+    """Parse N-Triples lines written by `kb.ntriples` and return their triples in Oxigraph's serialisation (each
+    once).
+
+    Statements whose object is an IRI or a literal already in canonical form (most of what ingest writes) are split
+    as they are: subjects and predicates are IRIs that `kb.ntriples.iri` checked, with no spaces. The others go
+    through a scratch store once, because Oxigraph canonicalises values when it stores them.
 
     >>> canonical(['<http://a> <http://p> "1.0"^^<http://www.w3.org/2001/XMLSchema#double> .'])
     [('<http://a>', '<http://p>', '"1"^^<http://www.w3.org/2001/XMLSchema#double>')]
+    >>> canonical(['<http://a> <http://p> <http://b> .', '<http://a> <http://p> "0.25"^^<http://www.w3.org/2001/XMLSchema#double> .'])
+    [('<http://a>', '<http://p>', '<http://b>'), ('<http://a>', '<http://p>', '"0.25"^^<http://www.w3.org/2001/XMLSchema#double>')]
     """
-    text = "\n".join(lines)
-    if not text:
-        return []
-    # A round trip through a scratch store, because Oxigraph canonicalises values when it stores them.
-    scratch = Store()
-    scratch.load(text, format=RdfFormat.N_TRIPLES)
-    return list(from_pyoxigraph(scratch))
+    found: dict[Triple3, None] = {}
+    rest: list[str] = []
+    for text in lines:
+        s, p, o = text[:-2].split(" ", 2)
+        if s[0] == "<" and _is_canonical(o):
+            found[(s, p, o)] = None
+        else:
+            rest.append(text)
+    if rest:
+        scratch = Store()
+        scratch.load("\n".join(rest), format=RdfFormat.N_TRIPLES)
+        found.update(dict.fromkeys(from_pyoxigraph(scratch)))
+    return list(found)
 
 
 def graph_triples(store: Store, graph: str) -> list[Triple3]:

@@ -181,3 +181,20 @@ def test_closing_hooks_add_their_jobs_to_the_last_commit(held: tuple[HeldStore, 
     assert _stored(store, "last")
     with pytest.raises(StoreUnavailable):
         writer.submit(_insert("b"))
+
+
+def test_a_statement_deleted_then_appended_in_one_group_stays_though_the_appends_are_bulk_loaded(held: tuple[HeldStore, Writer]) -> None:
+    # The live reasoner deletes an inferred statement in one job and appends it again in a later one; when both
+    # jobs share a group whose appends go through the bulk loader (before the transaction that runs the deletes),
+    # the later append must win.
+    store, writer = held
+    writer.submit(lambda c: c.insert(GRAPH, [_line("kept")])).result(WAIT)
+    gate: Future[None] = Future()
+    writer.submit(lambda changes: gate.result(WAIT))
+    first = writer.submit(lambda c: c.delete(GRAPH, [_line("kept")]))
+    second = writer.submit(lambda c: c.append(GRAPH, [_line("kept"), *(_line(f"f{i}") for i in range(5000))]))
+    gate.set_result(None)
+    first.result(WAIT)
+    second.result(WAIT)
+    assert store.bulk_loads == 1
+    assert _stored(store, "kept") and _stored(store, "f4999")

@@ -14,7 +14,7 @@ from kb.iris import MapIris
 from ingest.parse import parse_body
 from reasoning import LiveReasoning, reason_map
 from tests.helpers import detection, detections_message, ndjson
-from tests.reasoning.builders import new_map, see
+from tests.reasoning.builders import PLACES, new_map, see
 from vimantic.service import Service
 
 VM = "https://w3id.org/vimantic/ontology#"
@@ -84,6 +84,40 @@ def test_the_incrementally_kept_graph_equals_a_full_rebuild(service: Service, li
     seq = see(service, "home", "book", 2, start_seq=seq)
     service.ingestion.delete_object("home", 3).result()
     see(service, "home", "sink", 2, start_seq=seq)
+    live.settled().result()
+    assert inferred(service, iris) == reason_map(service.kb, "home").output()
+
+
+def test_a_large_batch_whose_entailments_are_bulk_loaded_equals_a_full_rebuild(service: Service, live: LiveReasoning) -> None:
+    # 600 detections entail thousands of statements about the new detections: the writer bulk-loads those before
+    # the transaction that moves the rooms' categories; then an object removal retracts some of them.
+    iris = new_map(service)
+    loads: list[str] = []
+    store = service.kb.store
+    original = store.bulk_load
+
+    class Counting:
+        def __getattr__(self, name: str) -> object:
+            return getattr(store, name)
+
+        def bulk_load(self, data: str, **kwargs: object) -> None:
+            loads.append(data)
+            original(data, **kwargs)
+
+    service.kb.writer._transactions.store = Counting()  # type: ignore[assignment]
+    messages = [
+        detections_message(seq, *(detection(label, x, y, size[2] / 2, size=size) for label, (x, y, size) in
+                                  (("toilet", PLACES["toilet"]), ("sink", PLACES["sink"]), ("bed", PLACES["bed"]))),
+                           frame="map", pose=(3.0, 1.5, 0.0))
+        for seq in range(1, 201)
+    ]
+    parsed, rejected = parse_body(ndjson(*messages))
+    service.ingestion.ingest("home", parsed, rejected=rejected).result()
+    live.settled().result()
+    assert any(f"<{iris.inferred}>" in data for data in loads), "the entailments of 600 detections are bulk-loaded"
+    assert has_type(service, iris, "bath", "ContainsConfirmedToilet")
+    assert inferred(service, iris) == reason_map(service.kb, "home").output()
+    service.ingestion.delete_object("home", 1).result()
     live.settled().result()
     assert inferred(service, iris) == reason_map(service.kb, "home").output()
 

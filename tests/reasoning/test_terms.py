@@ -1,0 +1,44 @@
+"""`canonical` splits the statements it can and sends the rest through a scratch store: both give Oxigraph's form."""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from pyoxigraph import RdfFormat, Store
+
+from kb import ntriples as nt
+from reasoning.terms import canonical
+
+SUBJECT = "<https://w3id.org/vimantic/map/m/detection/1>"
+PREDICATE = "<https://w3id.org/vimantic/ontology#value>"
+
+objects = st.one_of(
+    st.floats(allow_nan=False, allow_infinity=False).map(nt.double),
+    st.integers(min_value=-(2**62), max_value=2**62).map(nt.integer),
+    st.text(max_size=20).map(nt.string),
+    st.floats(min_value=0, max_value=4e9).map(nt.datetime_from_stamp),
+    st.sampled_from(['"1.0"^^<http://www.w3.org/2001/XMLSchema#double>', '"007"^^<http://www.w3.org/2001/XMLSchema#integer>',
+                     '"-0"^^<http://www.w3.org/2001/XMLSchema#integer>', '"0.10000000000000001"^^<http://www.w3.org/2001/XMLSchema#double>',
+                     '"x"^^<http://www.w3.org/2001/XMLSchema#string>', '"chair"@en', "<https://w3id.org/vimantic/ontology#Chair>"]),
+)
+
+
+def through_store(lines: list[str]) -> set[tuple[str, str, str]]:
+    scratch = Store()
+    scratch.load("\n".join(lines), format=RdfFormat.N_TRIPLES)
+    return {(str(q.subject), str(q.predicate), str(q.object)) for q in scratch}
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(objects, min_size=1, max_size=8))
+def test_canonical_is_what_oxigraph_stores(values: list[str]) -> None:
+    lines = [nt.triple(SUBJECT, PREDICATE, o) for o in values]
+    found = canonical(lines)
+    assert set(found) == through_store(lines)
+    assert len(found) == len(set(found))
+
+
+def test_non_canonical_forms_are_rewritten() -> None:
+    lines = [nt.triple(SUBJECT, PREDICATE, '"1.0"^^<http://www.w3.org/2001/XMLSchema#double>'),
+             nt.triple(SUBJECT, PREDICATE, '"007"^^<http://www.w3.org/2001/XMLSchema#integer>')]
+    assert {o for _, _, o in canonical(lines)} == {'"1"^^<http://www.w3.org/2001/XMLSchema#double>', '"7"^^<http://www.w3.org/2001/XMLSchema#integer>'}
