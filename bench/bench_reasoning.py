@@ -161,7 +161,8 @@ def closure(quick: bool) -> list[Result]:
         agree = "same entailments as owlrl" if found == expected else f"reasonable differs from owlrl: {len(found - expected)} extra, {len(expected - found)} missing"
         results.append(Result(TOPIC, f"full closure, {len(abox):,} triples", ours * 1000, "ms", peer="reasonable", peer_value=seconds * 1000,
                               higher_is_better=False, note=agree))
-    sizes = [2800] if quick else [28_000]
+    # 28k detections make 223k triples, 280k make 2.2M (the "near-linear to 2M"); the note gives µs per triple.
+    sizes = [2800] if quick else [28_000, 280_000]
     for n in sizes:
         big = generate_map(8, rooms=12, objects=200, detections=n, robots=4).triples()
         seconds, output = _vimantic(tbox, big) if len(big) < 500_000 else _once(tbox, big)

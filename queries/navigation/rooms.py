@@ -56,10 +56,18 @@ class _Room:
     """The polygon grown by a hair, so that segments on its edges are covered."""
     corners: tuple[XY, ...]
     """The reflex corners, where paths inside the room may bend."""
+    bounds: tuple[float, float, float, float]
+    """`inside`'s bounding box, to rule a point out without shapely."""
+
+    def holds(self, point: XY) -> bool:
+        """Whether `inside` covers the point (a point covered by a polygon intersects it, and conversely)."""
+        x, y = point
+        minx, miny, maxx, maxy = self.bounds
+        return minx <= x <= maxx and miny <= y <= maxy and bool(shapely.intersects_xy(self.inside, x, y))
 
     def sees(self, a: XY, b: XY) -> bool:
         if a == b:
-            return self.inside.covers(Point(a))
+            return self.holds(a)
         return bool(self.inside.covers(LineString([a, b])))
 
 
@@ -83,7 +91,7 @@ class RoomGraph:
             polygon = Polygon(record.polygon)
             inside = polygon.buffer(_COVER_TOLERANCE)
             shapely.prepare(inside)
-            self.rooms[record.id] = _Room(record.id, polygon, inside, _reflex_corners(polygon))
+            self.rooms[record.id] = _Room(record.id, polygon, inside, _reflex_corners(polygon), tuple(inside.bounds))
         self.graph = nx.Graph()
         self._members: dict[str, list[tuple[object, XY]]] = {room_id: [] for room_id in self.rooms}
         """Per room, its graph nodes with the point each is seen from inside the room."""
@@ -124,9 +132,9 @@ class RoomGraph:
     @staticmethod
     def _anchor(room: _Room, point: XY) -> XY | None:
         """Where `point` is in `room`: itself when inside, else the nearest point of the room within the snap distance."""
-        p = Point(point)
-        if room.inside.covers(p):
+        if room.holds(point):
             return point
+        p = Point(point)
         if room.polygon.distance(p) > SNAP_DISTANCE:
             return None
         near = nearest_points(room.polygon, p)[0]
@@ -137,10 +145,10 @@ class RoomGraph:
 
         A point in no room is placed in the nearest room within `SNAP_DISTANCE`; farther away it is in none.
         """
-        p = Point(point)
-        holding = [(room.id, point) for room in self.rooms.values() if room.inside.covers(p)]
+        holding = [(room.id, point) for room in self.rooms.values() if room.holds(point)]
         if holding:
             return holding
+        p = Point(point)
         nearest = min(self.rooms.values(), key=lambda room: room.polygon.distance(p), default=None)
         if nearest is None:
             return []
@@ -161,15 +169,16 @@ class RoomGraph:
         """Shortest paths from one start to several goals (one Dijkstra run)."""
         graph = self.graph.copy()
         source = ("start",)
-        self._attach(graph, source, start)
-        targets = []
         starts = self.locate(start)
+        self._attach(graph, source, start, starts)
+        targets = []
         for i, goal in enumerate(goals):
             target = ("goal", i)
-            self._attach(graph, target, goal)
+            ends = self.locate(goal)
+            self._attach(graph, target, goal, ends)
             # Two points of the same room that see each other are joined directly.
             for room_id, anchor in starts:
-                for goal_room, goal_anchor in self.locate(goal):
+                for goal_room, goal_anchor in ends:
                     if goal_room == room_id and self.rooms[room_id].sees(anchor, goal_anchor):
                         weight = math.dist(start, anchor) + math.dist(anchor, goal_anchor) + math.dist(goal_anchor, goal)
                         if not graph.has_edge(source, target) or graph.edges[source, target]["weight"] > weight:
@@ -187,10 +196,10 @@ class RoomGraph:
             out.append(Route(float(lengths[target]), points, "rooms"))  # type: ignore[arg-type]
         return out
 
-    def _attach(self, graph: nx.Graph, node: object, point: XY) -> None:
-        """Join a free point to the doors and corners it sees in the rooms holding it."""
+    def _attach(self, graph: nx.Graph, node: object, point: XY, located: list[tuple[str, XY]]) -> None:
+        """Join a free point to the doors and corners it sees in the rooms holding it (`located`, see `locate`)."""
         graph.add_node(node, xy=(float(point[0]), float(point[1])))
-        for room_id, anchor in self.locate(point):
+        for room_id, anchor in located:
             room = self.rooms[room_id]
             offset = math.dist(point, anchor)
             for member, seen_from in self._members[room_id]:
