@@ -16,6 +16,7 @@ from __future__ import annotations
 import gc
 from collections import defaultdict
 from collections.abc import Iterable, Iterator
+from itertools import product
 
 from reasoning.schema import THING, Schema
 from reasoning.terms import TYPE, Triple3
@@ -247,6 +248,11 @@ class Materialization:
         found.update((s, TYPE, c) for c, ss in self._current_types.items() for s in ss)
         return found
 
+    @property
+    def output_count(self) -> int:
+        """How many statements the tracked output holds (0 before `track`)."""
+        return sum(map(len, (self._current_pairs or {}).values())) + sum(map(len, (self._current_types or {}).values()))
+
     def track(self) -> set[Triple3]:
         """Start keeping the output set, so that `update` returns exact differences; returns the output."""
         output = self.output()
@@ -447,7 +453,7 @@ class Materialization:
                     right = rights.get(o)
                     if right is None:
                         right = rights[o] = self._walk({o}, after, backward=False) if after else {o}
-                    target.update((a, b) for a in left for b in right)
+                    target.update(product(left, right))
             # cls-svf1/2
             for filler, restriction in schema.svf_by_property.get(p, _NO_PAIRS):
                 if filler == THING:

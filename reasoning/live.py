@@ -39,7 +39,7 @@ from reasoning.materialise import materialised_statements
 from reasoning.model import THRESHOLD
 from reasoning.priors import Priors, load_priors
 from reasoning.tbox import TBox, load_tbox
-from reasoning.terms import Triple3, canonical, graph_triples, line
+from reasoning.terms import Triple3, canonical, graph_triples
 
 if TYPE_CHECKING:  # reasoning reads the ingestion's feed; it needs nothing else of the ingest layer
     from ingest.events import ChangeEvent
@@ -53,7 +53,8 @@ class _LiveMap:
     iris: MapIris
     engine: Materialization
     by_subject: dict[str, set[Triple3]]
-    """The map graph's statements by subject (the mirror), to retract a replaced subject's old statements."""
+    """The map graph's statements by subject as loaded, and replaced subjects' since, to retract a replaced
+    subject's old statements."""
     materialised: set[Triple3]
     layout: LayoutRecord | None = None
     """The map's layout as last read (it changes only with a layout event)."""
@@ -132,7 +133,7 @@ class LiveReasoning:
             state = self._run(map_id, changes)
             if state is None:
                 return 0, 0
-            return sum(len(ts) for ts in state.by_subject.values()), len(state.engine.current or ())
+            return sum(len(ts) for ts in state.by_subject.values()), state.engine.output_count
 
         return self.kb.writer.submit(job, rollback=lambda: self._maps.pop(map_id, None))
 
@@ -281,11 +282,11 @@ def _write_delta(changes: ChangeSet, graph: str, added: set[Triple3], removed: s
     category), and because every map's inferred graph is rebuilt from the map when reasoning starts, so a crash
     between the two leaves nothing stale. Most of a batch's entailments are about its new detections."""
     if removed:
-        changes.delete(graph, [line(t) for t in removed])
+        changes.delete(graph, [f"{s} {p} {o} ." for s, p, o in removed])
     if added:
         touched = {t[0] for t in removed}
-        changes.insert(graph, [line(t) for t in added if t[0] in touched])
-        changes.append(graph, [line(t) for t in added if t[0] not in touched])
+        changes.insert(graph, [f"{s} {p} {o} ." for s, p, o in added if s in touched])
+        changes.append(graph, [f"{s} {p} {o} ." for s, p, o in added if s not in touched])
 
 
 def _chain(done: Future[object], proxy: Future[object]) -> None:
@@ -297,29 +298,27 @@ def _chain(done: Future[object], proxy: Future[object]) -> None:
 
 
 def _apply(state: _LiveMap, pending: list[ChangeSet | None]) -> tuple[set[Triple3], set[Triple3]]:
-    """Apply committed change sets, in order, to the mirror; returns the net (removed, added) statements."""
+    """Apply committed change sets, in order, to the mirror; returns the net (removed, added) statements.
+
+    Only replaced subjects (objects, robots, settings) need their statements by subject, to retract the old ones;
+    the others (frames, detections, the layout) are looked up in the engine's asserted statements.
+    """
     graph = state.iris.graph
     by_subject = state.by_subject
+    is_asserted = state.engine.is_asserted
     removed: set[Triple3] = set()
     added: set[Triple3] = set()
 
     def take(t: Triple3) -> None:
+        if t in added:
+            added.discard(t)
+        elif t not in removed and is_asserted(t):
+            removed.add(t)
+        else:
+            return
         held = by_subject.get(t[0])
-        if held is not None and t in held:
+        if held is not None:
             held.discard(t)
-            if t in added:
-                added.discard(t)
-            else:
-                removed.add(t)
-
-    def give(t: Triple3) -> None:
-        held = by_subject.setdefault(t[0], set())
-        if t not in held:
-            held.add(t)
-            if t in removed:
-                removed.discard(t)
-            else:
-                added.add(t)
 
     for changes in pending:
         assert changes is not None
@@ -330,7 +329,12 @@ def _apply(state: _LiveMap, pending: list[ChangeSet | None]) -> tuple[set[Triple
         for subject in replaced:
             for t in list(by_subject.get(f"<{subject}>", ())):
                 take(t)
-        lines = [*changes.inserts.get(graph, ()), *changes.appends.get(graph, ()), *(x for block in replaced.values() for x in block)]
-        for t in canonical(lines):
-            give(t)
+        mirrored = canonical([x for block in replaced.values() for x in block])
+        for t in (*canonical([*changes.inserts.get(graph, ()), *changes.appends.get(graph, ())]), *mirrored):
+            if t in removed:
+                removed.discard(t)
+            elif t not in added and not is_asserted(t):
+                added.add(t)
+        for t in mirrored:
+            by_subject.setdefault(t[0], set()).add(t)
     return removed, added

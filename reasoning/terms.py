@@ -8,6 +8,7 @@ re-serialised by `canonical`.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable, Iterator
 
 import rdflib
@@ -40,6 +41,7 @@ def from_pyoxigraph(triples: Iterable[Triple | Quad]) -> Iterator[Triple3]:
         yield str(t.subject), str(t.predicate), str(t.object)
 
 
+_C1 = re.compile("[\x7f-\x9f]")
 _DOUBLE_SUFFIX = f'"^^<{v.XSD_DOUBLE}>'
 _INTEGER_SUFFIX = f'"^^<{v.XSD_INTEGER}>'
 
@@ -54,7 +56,7 @@ def _is_canonical(o: str) -> bool:
     if first != '"' or "\\" in o:
         return False  # a blank node (Oxigraph gives it a fresh label) or an escape
     if o[-1] == '"':
-        return o.isprintable() and not any("\x7f" <= c <= "\x9f" for c in o)
+        return o.isprintable() and (o.isascii() or _C1.search(o) is None)
     if o.endswith(_DOUBLE_SUFFIX):
         lexical = o[1 : -len(_DOUBLE_SUFFIX)]
         return "." in lexical and "e" not in lexical and lexical[-1] != "0" and repr(float(lexical)) == lexical
