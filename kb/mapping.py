@@ -8,6 +8,7 @@ because each statement a detection costs is ingest throughput lost; their box is
 from __future__ import annotations
 
 import json
+from functools import lru_cache
 
 from shapely import Polygon, wkt
 
@@ -320,10 +321,17 @@ def settings_from_row(row: dict[str, object] | None) -> MapSettings:
 
 
 def room_from_row(iris: MapIris, row: dict[str, object]) -> RoomRecord:
-    shape = wkt.loads(str(row["wkt"]))
-    coords = tuple((float(x), float(y)) for x, y in list(shape.exterior.coords)[:-1])
     category = row.get("category")
-    return RoomRecord(id=str(row["label"]), polygon=coords, category=str(category) if category else None)
+    return _room(str(row["label"]), str(row["wkt"]), str(category) if category else None)
+
+
+@lru_cache(maxsize=4096)
+def _room(label: str, text: str, category: str | None) -> RoomRecord:
+    """A room from its stored statements (cached: every path query reads the layout, which rarely changes, and
+    parsing its WKT costs more than the query)."""
+    shape = wkt.loads(text)
+    coords = tuple((float(x), float(y)) for x, y in list(shape.exterior.coords)[:-1])
+    return RoomRecord(id=label, polygon=coords, category=category)
 
 
 def object_from_row(iris: MapIris, row: dict[str, object]) -> ObjectRecord:

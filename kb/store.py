@@ -8,7 +8,8 @@ from __future__ import annotations
 
 import hashlib
 import logging
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -135,7 +136,8 @@ class KnowledgeBase:
         if not isinstance(solutions, QuerySolutions):
             raise QuerySyntaxError("expected a SELECT query")
         names = [v.value for v in solutions.variables]
-        return [{name: python_value(row[name]) for name in names} for row in solutions]
+        # A solution iterates over its values in the order of `variables` (unbound ones as None).
+        return [dict(zip(names, map(python_value, row), strict=True)) for row in solutions]
 
     def select_named(self, package: str, name: str, bindings: Mapping[str, Term] | None = None) -> list[dict[str, Any]]:
         """Run the packaged query `<package>/sparql/<name>.rq`."""
@@ -168,15 +170,25 @@ def python_value(term: Any) -> Any:
     if isinstance(term, NamedNode):
         return term.value
     if isinstance(term, Literal):
-        datatype = term.datatype.value
-        if datatype.endswith(("#double", "#float", "#decimal")):
-            return float(term.value)
-        if datatype.endswith(("#integer", "#int", "#long", "#nonNegativeInteger")):
-            return int(term.value)
-        if datatype.endswith("#boolean"):
-            return term.value in ("true", "1")
-        return term.value
+        convert = _converter(term.datatype.value)
+        return term.value if convert is None else convert(term.value)
     return str(term)
+
+
+def _boolean(text: str) -> bool:
+    return text in ("true", "1")
+
+
+@lru_cache(maxsize=256)
+def _converter(datatype: str) -> Callable[[str], Any] | None:
+    """How a literal of `datatype` becomes a Python value (None: its lexical form); by datatype, once each."""
+    if datatype.endswith(("#double", "#float", "#decimal")):
+        return float
+    if datatype.endswith(("#integer", "#int", "#long", "#nonNegativeInteger")):
+        return int
+    if datatype.endswith("#boolean"):
+        return _boolean
+    return None
 
 
 _TBOX_LAYOUT = b"ontology+subclasses v1"

@@ -131,7 +131,11 @@ def delete_grid(kb: KnowledgeBase, map_id: str) -> Future[None]:
 
 
 def read_grid_info(kb: KnowledgeBase, iris: MapIris, trace: Trace) -> GridInfo | None:
-    rows = trace.select(kb, "queries", "grid_info", {"graph": NamedNode(iris.graph)})
+    graph = {"graph": NamedNode(iris.graph)}
+    # Most maps have no grid: a one-pattern ASK says so in a tenth of the time Oxigraph takes to plan grid_info.
+    if not trace.ask(kb, "queries", "has_grid", graph):
+        return None
+    rows = trace.select(kb, "queries", "grid_info", graph)
     if not rows:
         return None
     r = rows[0]

@@ -26,7 +26,7 @@ PLUGIN = Plugin(
     summary="The room of a category nearest to rooms of another, its object, each robot's path to it, the robot to send",
     routers=("vimantic.api.choose_robot:router",),
     commands=(("choose-robot", "vimantic.cli.choose_robot:choose_robot"),),
-    queries=("queries/room_categories", "queries/robots", "queries/objects", "queries/grid_info", "queries/grid_image"),
+    queries=("queries/room_categories", "queries/robots", "queries/objects", "queries/has_grid", "queries/grid_info", "queries/grid_image"),
 )
 GOAL_TIMEOUT = 10.0
 

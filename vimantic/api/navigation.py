@@ -27,7 +27,7 @@ PLUGIN = Plugin(
     summary="Occupancy grids attached to maps, and path lengths over the grid or the rooms and doors",
     routers=("vimantic.api.navigation:router",),
     commands=(("grid", "vimantic.cli.navigation:grid"), ("path", "vimantic.cli.navigation:path")),
-    queries=("queries/grid_info", "queries/grid_image", "queries/robots"),
+    queries=("queries/has_grid", "queries/grid_info", "queries/grid_image", "queries/robots"),
 )
 
 YAML_EXAMPLE = "image: ViMantic_House20.pgm\nresolution: 0.050000\norigin: [-20.000000, -20.000000, 0.000000]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n"

@@ -19,7 +19,7 @@ PLUGIN = Plugin(
     summary="Uncertain objects worth revisiting (low score, few detections, conflicting labels), each with a pose to look from",
     routers=("vimantic.api.review:router",),
     commands=(("review", "vimantic.cli.review:review_command"),),
-    queries=("queries/objects", "queries/filtered_detections", "queries/grid_info", "queries/grid_image"),
+    queries=("queries/objects", "queries/filtered_detections", "queries/has_grid", "queries/grid_info", "queries/grid_image"),
 )
 
 

@@ -25,6 +25,7 @@ PLUGIN = Plugin(
         "queries/room_priors",
         "queries/surface_priors",
         "queries/room_categories",
+        "queries/has_grid",
         "queries/grid_info",
         "queries/grid_image",
     ),
