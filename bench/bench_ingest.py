@@ -5,8 +5,8 @@
 - peer: the very statements that run left in the map graph, as prebuilt `Quad`s, `extend`ed into a fresh on-disk
   store in as many transactions as there were requests — the limit for transactional writes of those triples
   (building the quads is not timed). `bulk_extend` of the same quads is shown too.
-- find-object: p50/p99 of `POST /tasks/find-object` on the resulting map (100k detections in the full run), and of
-  the query alone in-process.
+- find-object: p50/p99 of `POST /tasks/find-object` on the resulting map (100k detections in the full run), once
+  live reasoning has caught up, and of the query alone in-process.
 """
 
 from __future__ import annotations
@@ -47,6 +47,9 @@ def run(quick: bool) -> list[Result]:
             for body in batches:
                 client.post("/maps/bench/ingest", content=body, headers={"Content-Type": "application/x-ndjson"}).raise_for_status()
             ingest_seconds = time.perf_counter() - started
+            # The finder is measured on the map as ingested, once live reasoning has caught up with the last batches
+            # (seconds of CPU on a 100k-detection map); finder latency under ingest is the overload benchmark's.
+            time.sleep(2.0 if quick else 8.0)
             latencies = _finder_latencies(client, 300 if quick else 1000)
         quads = _map_quads(data)
         raw_seconds = _extend_seconds(quads, len(batches), bulk=False)
