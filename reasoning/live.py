@@ -1,18 +1,21 @@
 """Freshness: each map's inferred graph follows every committed change, incrementally.
 
 `LiveReasoning` listens to the ingestion's change feed. A change event (heard in the writer's committer thread, right after a
-commit) carries the statements the job committed; the listener only notes them and queues one reasoning write job
-per map (a burst of events while one is pending joins it). The job, in the writer thread like every write:
+commit) carries the statements the job committed; the listener only notes them and queues one reasoning job per map
+(a burst of events while one is pending joins it). The job runs in the reasoner's own thread, so that ingestion's
+write jobs go on meanwhile (they share the interpreter, but the writer is never held for a whole reasoning job):
 
-1. applies the noted changes to the map's in-memory mirror (`Materialization`): retracted statements go through
+1. it applies the noted changes to the map's in-memory mirror (`Materialization`): retracted statements go through
    DRed, new ones through semi-naive evaluation;
 2. re-reads the evidence (objects, rooms, settings), recomputes the confirmed objects and the room model's
    scores, and gives the difference to the same engine as materialised statements;
-3. records the output's difference in the inferred graph (one transaction), and the consistency report.
+3. submits the output's difference to the writer (one small job, which commits with the next group), and keeps
+   the consistency report.
 
-A map is loaded (and its inferred graph rewritten whole) the first time it changes, after a failed job, and after
-a raw write to its graph (`Ingestion.invalidate`, through `invalidation_listeners`). A write is acknowledged when
-it is committed; its inferences follow in the next group (`settled()` waits for them).
+Jobs run one at a time, in order, so their writes commit in order. A map is loaded (and its inferred graph rewritten
+whole) the first time it changes, after a failed job or write, and after a raw write to its graph
+(`Ingestion.invalidate`, through `invalidation_listeners`). A write is acknowledged when it is committed; its
+inferences follow (`settled()` waits for them).
 """
 
 from __future__ import annotations
@@ -21,10 +24,10 @@ import logging
 import threading
 import time
 from collections import deque
-from concurrent.futures import Future
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 from kb import maps
 from kb.changes import ChangeSet
@@ -46,6 +49,8 @@ if TYPE_CHECKING:  # reasoning reads the ingestion's feed; it needs nothing else
     from ingest.service import Ingestion
 
 log = logging.getLogger(__name__)
+
+T = TypeVar("T")
 
 
 @dataclass
@@ -77,15 +82,18 @@ class LiveReasoning:
         self.threshold = threshold
         self.min_interval = min_interval
         self.max_share = max_share
-        """While changes keep coming, a map's reasoning jobs take at most this share of the writer's time: the next
-        job starts no sooner than `job time × (1 − share) / share` after the last one started (3× a 14 ms job: 42 ms),
+        """While changes keep coming, a map's reasoning jobs take at most this share of the time: the next job
+        starts no sooner than `job time × (1 − share) / share` after the last one started (3× a 14 ms job: 42 ms),
         and never sooner than `min_interval`. The first change after a quiet spell is reasoned over at once. So a
-        map stays fresh within tens of milliseconds, and reasoning cannot take the writer's time from ingestion."""
+        map stays fresh within tens of milliseconds, and reasoning cannot take the interpreter from ingestion."""
         self._last_job: dict[str, float] = {}
         self._last_start: dict[str, float] = {}
         self._maps: dict[str, _LiveMap] = {}
         self._pending: dict[str, list[ChangeEvent | None]] = {}
         self._scheduled: dict[str, Future[object]] = {}
+        """Per map, the job queued and not yet started (later changes join it)."""
+        self._unfinished: set[Future[object]] = set()
+        """Every job queued or running whose write is not committed yet."""
         self._reports: dict[str, ConsistencyReport] = {}
         self._lock = threading.Lock()
         self._tbox: TBox | None = None
@@ -95,14 +103,17 @@ class LiveReasoning:
         """How long each reasoning job took (compute only, before its commit)."""
         self.fresh_seconds: deque[float] = deque(maxlen=1000)
         """For each reasoning job, from the commit it follows (the first, for a burst) to its own commit."""
+        self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vimantic-reasoning")
+        """Runs the reasoning jobs, one at a time, in the order they were queued."""
         self._unsubscribe = ingestion.changes.subscribe(self._heard)
         ingestion.invalidation_listeners.append(self._invalidated)
 
     def close(self) -> None:
-        """Stop following changes (queued jobs still run)."""
+        """Stop following changes; queued jobs still run and submit their writes (before the store closes)."""
         self._unsubscribe()
         if self._invalidated in self.ingestion.invalidation_listeners:
             self.ingestion.invalidation_listeners.remove(self._invalidated)
+        self._worker.shutdown(wait=True)
 
     # --------------------------------------------------------------------------------------- public
     @property
@@ -127,50 +138,53 @@ class LiveReasoning:
         """Rebuild a map's closure and inferred graph from the store; resolves, once committed, to the number of
         statements of the map graph and of the inferred graph."""
 
-        def job(changes: ChangeSet) -> tuple[int, int]:
+        def job() -> Future[tuple[int, int]]:
             self._maps.pop(map_id, None)
             self._pending.setdefault(map_id, []).append(None)
-            state = self._run(map_id, changes)
-            if state is None:
-                return 0, 0
-            return sum(len(ts) for ts in state.by_subject.values()), state.engine.output_count
+            out = ChangeSet()
+            state = self._run(map_id, out)
+            counts = (0, 0) if state is None else (sum(len(ts) for ts in state.by_subject.values()), state.engine.output_count)
+            return self._write(map_id, out, counts)
 
-        return self.kb.writer.submit(job, rollback=lambda: self._maps.pop(map_id, None))
+        return self._relayed(self._worker.submit(job))
 
     def settled(self) -> Future[None]:
-        """Resolves once every reasoning job scheduled so far (queued, or waiting its turn) is committed."""
-        with self._lock:
-            waiting = list(self._scheduled.values())
+        """Resolves once the reasoning of every change committed so far is committed too.
+
+        An empty write job comes first: once it is committed, the change listeners of every earlier commit have run
+        (the committer calls them in order), so every job they queued is known; then those jobs' writes."""
         done: Future[None] = Future()
 
-        def finish(_: object = None) -> None:
-            if all(f.done() for f in waiting) and not done.done():
-                # the writer runs jobs in order: an empty job after them commits after them
-                self.kb.writer.submit(lambda changes: None).add_done_callback(lambda _: done.done() or done.set_result(None))
+        def after_barrier(_: object) -> None:
+            with self._lock:
+                waiting = list(self._unfinished)
+            if not waiting:
+                done.set_result(None)
+                return
 
-        if not waiting:
-            finish()
-        for future in waiting:
-            future.add_done_callback(finish)
+            def finish(_: object = None) -> None:
+                if all(f.done() for f in waiting) and not done.done():
+                    done.set_result(None)
+
+            for future in waiting:
+                future.add_done_callback(finish)
+
+        self.kb.writer.submit(lambda changes: None).add_done_callback(after_barrier)
         return done
 
-    # --------------------------------------------------------------------------------------- writer thread
+    # --------------------------------------------------------------------------------------- committer thread
     def _heard(self, event: ChangeEvent) -> None:
-        """Note a committed change and queue the map's reasoning job (unless one is pending: it takes this too)."""
-        if event.kind == "map-deleted":
-            self._maps.pop(event.map_id, None)
-            self._pending.pop(event.map_id, None)
-            with self._lock:
-                self._reports.pop(event.map_id, None)
-            return
-        self._pending.setdefault(event.map_id, []).append(event)
+        """Note a committed change and queue the map's reasoning job (unless one is pending: it takes this too).
+
+        A deleted map is noted as a reload; its job finds the map gone and forgets it (in the reasoner's thread,
+        which alone touches the mirrors)."""
+        self._pending.setdefault(event.map_id, []).append(None if event.kind == "map-deleted" else event)
         self._schedule(event.map_id)
 
     def _invalidated(self, map_id: str | None) -> None:
         targets = list(self._maps) if map_id is None else [map_id]
         for target in targets:
-            self._maps.pop(target, None)
-            self._pending.setdefault(target, []).append(None)
+            self._pending.setdefault(target, []).append(None)  # the next job reloads the map
             self._schedule(target)
 
     def _schedule(self, map_id: str) -> Future[object]:
@@ -183,17 +197,24 @@ class LiveReasoning:
             heard = time.perf_counter()
             proxy: Future[object] = Future()
             self._scheduled[map_id] = proxy
+            self._unfinished.add(proxy)
             spacing = max(self.min_interval, self._last_job.get(map_id, 0.0) * (1.0 - self.max_share) / self.max_share)
             wait = self._last_start.get(map_id, float("-inf")) + spacing - heard
+        proxy.add_done_callback(self._finished)
         proxy.add_done_callback(lambda _: self.fresh_seconds.append(time.perf_counter() - heard))
+
+        def job() -> Future[object]:
+            out = ChangeSet()
+            state = self._run(map_id, out)
+            return self._write(map_id, out, state)
 
         def submit() -> None:
             try:
-                job = self.kb.writer.submit(lambda changes: self._run(map_id, changes), rollback=lambda: self._maps.pop(map_id, None))
-            except BaseException as error:  # noqa: BLE001 - the store closed while the timer waited
+                work = self._worker.submit(job)
+            except BaseException as error:  # noqa: BLE001 - closed while the timer waited
                 proxy.set_exception(error)
                 return
-            job.add_done_callback(lambda done: _chain(done, proxy))
+            work.add_done_callback(lambda done: _relay(done, proxy))
 
         if wait <= 0:
             submit()
@@ -203,7 +224,38 @@ class LiveReasoning:
             timer.start()
         return proxy
 
+    def _finished(self, proxy: Future[object]) -> None:
+        with self._lock:
+            self._unfinished.discard(proxy)
+
+    # --------------------------------------------------------------------------------------- reasoner thread
+    def _write(self, map_id: str, out: ChangeSet, result: T) -> Future[T]:
+        """Submit a job's inferred-graph changes; the future resolves with `result` once they are committed.
+
+        The write job only merges `out` (it reads nothing), so it may run while earlier groups commit. If its commit
+        fails, the mirror is ahead of the store: the map is reloaded by the next job, queued at once."""
+        if out.is_empty:
+            done: Future[T] = Future()
+            done.set_result(result)
+            return done
+
+        def merge(changes: ChangeSet) -> T:
+            changes.merge(out)
+            return result
+
+        return self.kb.writer.submit(merge, rollback=lambda: self._invalidated(map_id), overlap=True)
+
+    def _relayed(self, work: Future[Future[T]]) -> Future[T]:
+        """A future of `work`'s write (what `settled` waits for, like a scheduled job)."""
+        proxy: Future[T] = Future()
+        with self._lock:
+            self._unfinished.add(proxy)  # type: ignore[arg-type]
+        proxy.add_done_callback(self._finished)  # type: ignore[arg-type]
+        work.add_done_callback(lambda done: _relay(done, proxy))  # type: ignore[arg-type]
+        return proxy
+
     def _run(self, map_id: str, changes: ChangeSet) -> _LiveMap | None:
+        """One reasoning job over the map's pending changes; fills `changes` with the inferred graph's difference."""
         with self._lock:
             self._scheduled.pop(map_id, None)
         pending = self._pending.pop(map_id, [])
@@ -212,6 +264,8 @@ class LiveReasoning:
         try:
             if not maps.map_exists(self.kb, map_id):
                 self._maps.pop(map_id, None)
+                with self._lock:
+                    self._reports.pop(map_id, None)
                 return None
             state = self._maps.get(map_id)
             iris = MapIris.of(map_id)
@@ -289,12 +343,14 @@ def _write_delta(changes: ChangeSet, graph: str, added: set[Triple3], removed: s
         changes.append(graph, [f"{s} {p} {o} ." for s, p, o in added if s not in touched])
 
 
-def _chain(done: Future[object], proxy: Future[object]) -> None:
+def _relay(done: Future[Future[T]], proxy: Future[T]) -> None:
+    """Resolve `proxy` as the future that `done` resolved with resolves (or with `done`'s error)."""
     error = done.exception()
     if error is not None:
         proxy.set_exception(error)
-    else:
-        proxy.set_result(done.result())
+        return
+    written = done.result()
+    written.add_done_callback(lambda w: proxy.set_exception(w.exception()) if w.exception() is not None else proxy.set_result(w.result()))  # type: ignore[arg-type]
 
 
 def _apply(state: _LiveMap, pending: list[ChangeSet | None]) -> tuple[set[Triple3], set[Triple3]]:
