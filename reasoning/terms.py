@@ -44,36 +44,55 @@ def from_pyoxigraph(triples: Iterable[Triple | Quad]) -> Iterator[Triple3]:
 _C1 = re.compile("[\x7f-\x9f]")
 _DOUBLE_SUFFIX = f'"^^<{v.XSD_DOUBLE}>'
 _INTEGER_SUFFIX = f'"^^<{v.XSD_INTEGER}>'
+_BOOLEANS = {f'"true"^^<{v.XSD_BOOLEAN}>', f'"false"^^<{v.XSD_BOOLEAN}>'}
+_DATETIME = re.compile(rf'"([1-9][0-9]{{3}}-[0-9]{{2}}-[0-9]{{2}}T[0-9]{{2}}:[0-9]{{2}}:[0-9]{{2}})(?:\.([0-9]+))?Z"\^\^<{re.escape(v.XSD_DATETIME)}>')
 
 
-def _is_canonical(o: str) -> bool:
-    """Whether Oxigraph serialises the object term exactly as written: an IRI, a plain string with nothing to
-    escape, an integer without leading zeros, a double as Python's repr writes it in plain decimal notation (Rust
-    and Python both print the shortest digits that round-trip; they differ only on exponents and a trailing ".0")."""
+def _canonical_form(o: str) -> str | None:
+    """How Oxigraph serialises an object term that `kb.ntriples` wrote, when that is known without parsing it (else
+    None): an IRI or a boolean as it is; a plain string whose only escapes are \\" and \\\\ (pyoxigraph wrote it); an
+    integer without leading zeros; a double as Python's repr writes it in plain notation (Rust and Python print the same
+    shortest round-trip digits, except that Rust drops a trailing ".0"); a UTC dateTime without trailing zeros in its
+    fraction of a second."""
     first = o[0]
     if first == "<":
-        return True
-    if first != '"' or "\\" in o:
-        return False  # a blank node (Oxigraph gives it a fresh label) or an escape
+        return o
+    if first != '"':
+        return None  # a blank node: Oxigraph gives it a fresh label
     if o[-1] == '"':
-        return o.isprintable() and (o.isascii() or _C1.search(o) is None)
+        body = o[1:-1]
+        if "\\" in body:
+            body = body.replace("\\\\", "").replace('\\"', "")
+            if "\\" in body:
+                return None
+        if '"' in body or not body.isprintable() or not (body.isascii() or _C1.search(body) is None):
+            return None
+        return o
+    if o in _BOOLEANS:
+        return o
     if o.endswith(_DOUBLE_SUFFIX):
         lexical = o[1 : -len(_DOUBLE_SUFFIX)]
-        return "." in lexical and "e" not in lexical and lexical[-1] != "0" and repr(float(lexical)) == lexical
+        if "." not in lexical or "e" in lexical or "n" in lexical or repr(float(lexical)) != lexical:
+            return None
+        return f'"{lexical[:-2]}{_DOUBLE_SUFFIX}' if lexical.endswith(".0") else o
     if o.endswith(_INTEGER_SUFFIX):
         lexical = o[1 : -len(_INTEGER_SUFFIX)]
         digits = lexical[1:] if lexical[:1] == "-" else lexical
-        return digits.isascii() and digits.isdigit() and (digits[0] != "0" or lexical == "0")
-    return False
+        return o if digits.isascii() and digits.isdigit() and (digits[0] != "0" or lexical == "0") else None
+    stamp = _DATETIME.fullmatch(o)
+    if stamp is not None:
+        fraction = (stamp[2] or "").rstrip("0")
+        return f'"{stamp[1]}{"." + fraction if fraction else ""}Z"^^<{v.XSD_DATETIME}>'
+    return None
 
 
 def canonical(lines: Iterable[str]) -> list[Triple3]:
     """Parse N-Triples lines written by `kb.ntriples` and return their triples in Oxigraph's serialisation (each
     once).
 
-    Statements whose object is an IRI or a literal already in canonical form (most of what ingest writes) are split
-    as they are: subjects and predicates are IRIs that `kb.ntriples.iri` checked, with no spaces. The others go
-    through a scratch store once, because Oxigraph canonicalises values when it stores them.
+    Statements whose object's canonical form is known (`_canonical_form`: most of what ingest writes) are split as
+    they are: subjects and predicates are IRIs that `kb.ntriples.iri` checked, with no spaces. The others go through
+    a scratch store once, because Oxigraph canonicalises values when it stores them.
 
     >>> canonical(['<http://a> <http://p> "1.0"^^<http://www.w3.org/2001/XMLSchema#double> .'])
     [('<http://a>', '<http://p>', '"1"^^<http://www.w3.org/2001/XMLSchema#double>')]
@@ -84,10 +103,11 @@ def canonical(lines: Iterable[str]) -> list[Triple3]:
     rest: list[str] = []
     for text in lines:
         s, p, o = text[:-2].split(" ", 2)
-        if s[0] == "<" and _is_canonical(o):
-            found[(s, p, o)] = None
-        else:
+        form = _canonical_form(o) if s[0] == "<" else None
+        if form is None:
             rest.append(text)
+        else:
+            found[(s, p, form)] = None
     if rest:
         scratch = Store()
         scratch.load("\n".join(rest), format=RdfFormat.N_TRIPLES)
