@@ -14,6 +14,7 @@ from kb import KnowledgeBase
 from kb.errors import InvalidInput, VimanticError
 from vimantic.cli.output import console, errors
 from vimantic.config import Settings, default_data_dir
+from vimantic.heap import HeapFreezer
 from vimantic.server import uvicorn_server
 from vimantic.service import Service
 
@@ -62,11 +63,13 @@ def serve(
     # uvicorn shuts down gracefully on SIGINT/SIGTERM and then re-raises the signal with the handler it found;
     # make that handler a normal exit, so that the store is closed (queued writes committed, files flushed).
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
+    heap = HeapFreezer().start()  # short collections however large the maps grow (see vimantic.heap)
     try:
         uvicorn_server(service, settings, log_level=log_level).run()
     except KeyboardInterrupt:
         pass
     finally:
+        heap.stop()
         service.close()
         console.print("vimantic stopped; store closed")
 
