@@ -18,6 +18,9 @@ from vimantic.heap import HeapFreezer
 from vimantic.server import uvicorn_server
 from vimantic.service import Service
 
+THREAD_SWITCH_SECONDS = 0.001
+"""How long a thread may hold the interpreter while others wait (`sys.setswitchinterval`; Python's default: 5 ms)."""
+
 
 def serve(
     data: Path | None = typer.Option(None, "--data", help="Store directory (default: $VIMANTIC_DATA or ~/.local/share/vimantic)."),
@@ -63,6 +66,10 @@ def serve(
     # uvicorn shuts down gracefully on SIGINT/SIGTERM and then re-raises the signal with the handler it found;
     # make that handler a normal exit, so that the store is closed (queued writes committed, files flushed).
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(0))
+    # The event loop (robots' frames and acks) shares the interpreter with the writer and the reasoner, which run
+    # Python for milliseconds at a time: hand it over every millisecond rather than every five. Measured with 50
+    # robots (two runs each): 2,349-2,494 vs 2,132-2,309 det/s, ack p99 1.7-2.3 s vs 3.1-3.6 s; batch ingest unchanged.
+    sys.setswitchinterval(THREAD_SWITCH_SECONDS)
     heap = HeapFreezer().start()  # short collections however large the maps grow (see vimantic.heap)
     try:
         uvicorn_server(service, settings, log_level=log_level).run()
