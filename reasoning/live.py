@@ -349,8 +349,14 @@ def _relay(done: Future[Future[T]], proxy: Future[T]) -> None:
     if error is not None:
         proxy.set_exception(error)
         return
-    written = done.result()
-    written.add_done_callback(lambda w: proxy.set_exception(w.exception()) if w.exception() is not None else proxy.set_result(w.result()))  # type: ignore[arg-type]
+    def resolve(written: Future[T]) -> None:
+        failure = written.exception()
+        if failure is not None:
+            proxy.set_exception(failure)
+        else:
+            proxy.set_result(written.result())
+
+    done.result().add_done_callback(resolve)
 
 
 def _apply(state: _LiveMap, pending: list[ChangeSet | None]) -> tuple[set[Triple3], set[Triple3]]:

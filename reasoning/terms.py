@@ -45,7 +45,9 @@ _C1 = re.compile("[\x7f-\x9f]")
 _DOUBLE_SUFFIX = f'"^^<{v.XSD_DOUBLE}>'
 _INTEGER_SUFFIX = f'"^^<{v.XSD_INTEGER}>'
 _BOOLEANS = {f'"true"^^<{v.XSD_BOOLEAN}>', f'"false"^^<{v.XSD_BOOLEAN}>'}
-_DATETIME = re.compile(rf'"([1-9][0-9]{{3}}-[0-9]{{2}}-[0-9]{{2}}T[0-9]{{2}}:[0-9]{{2}}:[0-9]{{2}})(?:\.([0-9]+))?Z"\^\^<{re.escape(v.XSD_DATETIME)}>')
+_DATETIME = re.compile(
+    rf'"([1-9][0-9]{{3}}-[0-9]{{2}}-[0-9]{{2}}T[0-9]{{2}}:[0-9]{{2}}:[0-9]{{2}})(?:\.([0-9]+))?Z"\^\^<{re.escape(v.XSD_DATETIME)}>'
+)
 
 
 def _canonical_form(o: str) -> str | None:
