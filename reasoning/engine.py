@@ -17,6 +17,7 @@ import gc
 from collections import defaultdict
 from collections.abc import Iterable, Iterator
 from itertools import product
+from typing import Any
 
 from reasoning.schema import THING, Schema
 from reasoning.terms import TYPE, Triple3
@@ -174,24 +175,8 @@ class Materialization:
             if gone:
                 self._retract(gone)
             fresh_pairs, fresh_types = _group(asserted_in)
-            for q, ps in list(fresh_pairs.items()):
-                have = self.asserted_pairs[q]
-                new = ps - have
-                if new:
-                    have |= new
-                    journal_pairs[q] |= new
-                    fresh_pairs[q] = new
-                else:
-                    del fresh_pairs[q]
-            for c, ss in list(fresh_types.items()):
-                have = self.asserted_types[c]
-                new = ss - have
-                if new:
-                    have |= new
-                    journal_types[c] |= new
-                    fresh_types[c] = new
-                else:
-                    del fresh_types[c]
+            _keep_new(fresh_pairs, self.asserted_pairs, journal_pairs)
+            _keep_new(fresh_types, self.asserted_types, journal_types)
             for t in materialised_in:
                 if t not in self.materialised:
                     self.materialised.add(t)
@@ -238,15 +223,6 @@ class Materialization:
             added.update((s, TYPE, c) for s in plus)
             removed.update((s, TYPE, c) for s in minus)
         return added, removed
-
-    @property
-    def current(self) -> set[Triple3] | None:
-        """The output as last returned, once `track` was called."""
-        if self._current_pairs is None or self._current_types is None:
-            return None
-        found = {(s, p, o) for p, ps in self._current_pairs.items() for s, o in ps}
-        found.update((s, TYPE, c) for c, ss in self._current_types.items() for s in ss)
-        return found
 
     @property
     def output_count(self) -> int:
@@ -569,6 +545,18 @@ class Materialization:
             if value == o and s in self.members.get(restriction, _EMPTY):
                 return True
         return False
+
+
+def _keep_new(candidates: dict[str, set[Any]], known: dict[str, set[Any]], journal: dict[str, set[Any]]) -> None:
+    """Reduce `candidates` (grouped by property or class) to what `known` lacks, and add that to `known` and `journal`."""
+    for key, items in list(candidates.items()):
+        new = items - known[key]
+        if new:
+            known[key] |= new
+            journal[key] |= new
+            candidates[key] = new
+        else:
+            del candidates[key]
 
 
 def _note(pairs: Pairs, types: Types, t: Triple3) -> None:

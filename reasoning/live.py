@@ -24,6 +24,7 @@ import logging
 import threading
 import time
 from collections import deque
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -138,13 +139,13 @@ class LiveReasoning:
         """Rebuild a map's closure and inferred graph from the store; resolves, once committed, to the number of
         statements of the map graph and of the inferred graph."""
 
+        def counts(state: _LiveMap | None) -> tuple[int, int]:
+            return (0, 0) if state is None else (sum(len(ts) for ts in state.by_subject.values()), state.engine.output_count)
+
         def job() -> Future[tuple[int, int]]:
             self._maps.pop(map_id, None)
             self._pending.setdefault(map_id, []).append(None)
-            out = ChangeSet()
-            state = self._run(map_id, out)
-            counts = (0, 0) if state is None else (sum(len(ts) for ts in state.by_subject.values()), state.engine.output_count)
-            return self._write(map_id, out, counts)
+            return self._reason(map_id, counts)
 
         return self._relayed(self._worker.submit(job))
 
@@ -203,14 +204,9 @@ class LiveReasoning:
         proxy.add_done_callback(self._finished)
         proxy.add_done_callback(lambda _: self.fresh_seconds.append(time.perf_counter() - heard))
 
-        def job() -> Future[object]:
-            out = ChangeSet()
-            state = self._run(map_id, out)
-            return self._write(map_id, out, state)
-
         def submit() -> None:
             try:
-                work = self._worker.submit(job)
+                work = self._worker.submit(self._reason, map_id, lambda state: state)
             except BaseException as error:  # noqa: BLE001 - closed while the timer waited
                 proxy.set_exception(error)
                 return
@@ -229,6 +225,12 @@ class LiveReasoning:
             self._unfinished.discard(proxy)
 
     # --------------------------------------------------------------------------------------- reasoner thread
+    def _reason(self, map_id: str, result: Callable[[_LiveMap | None], T]) -> Future[T]:
+        """Run the map's reasoning job and submit its write; the future resolves with `result(state)` once committed."""
+        out = ChangeSet()
+        state = self._run(map_id, out)
+        return self._write(map_id, out, result(state))
+
     def _write(self, map_id: str, out: ChangeSet, result: T) -> Future[T]:
         """Submit a job's inferred-graph changes; the future resolves with `result` once they are committed.
 
