@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, TypeVar
 
 from kb import maps
 from kb.changes import ChangeSet
+from kb.errors import StoreUnavailable
 from kb.iris import MapIris
 from kb.records import LayoutRecord
 from kb.store import KnowledgeBase
@@ -183,10 +184,22 @@ class LiveReasoning:
         self._schedule(event.map_id)
 
     def _invalidated(self, map_id: str | None) -> None:
+        """A raw write to the map: reload it, once that write is committed.
+
+        Invalidation comes from inside the write job that makes the raw write (or from a failed commit), before its
+        commit; the reasoner's thread does not wait for the writer, so the reload is queued behind an empty write job:
+        when that one is committed, so is the raw write."""
         targets = list(self._maps) if map_id is None else [map_id]
-        for target in targets:
-            self._pending.setdefault(target, []).append(None)  # the next job reloads the map
-            self._schedule(target)
+
+        def reload(_: object) -> None:
+            for target in targets:
+                self._pending.setdefault(target, []).append(None)  # the next job reloads the map
+                self._schedule(target)
+
+        try:
+            self.kb.writer.submit(lambda changes: None).add_done_callback(reload)
+        except StoreUnavailable:
+            pass  # closing: the next reasoner to open the store rebuilds every map
 
     def _schedule(self, map_id: str) -> Future[object]:
         """The map's pending reasoning job, queued unless one is pending already (bursts join it); queued at once
