@@ -5,12 +5,16 @@ commit) carries the statements the job committed; the listener only notes them a
 (a burst of events while one is pending joins it). The job runs in the reasoner's own thread, so that ingestion's
 write jobs go on meanwhile (they share the interpreter, but the writer is never held for a whole reasoning job):
 
-1. it applies the noted changes to the map's in-memory mirror (`Materialization`): retracted statements go through
-   DRed, new ones through semi-naive evaluation;
-2. re-reads the evidence (objects, rooms, settings), recomputes the confirmed objects and the room model's
-   scores, and gives the difference to the same engine as materialised statements;
-3. submits the output's difference to the writer (one small job, which commits with the next group), and keeps
-   the consistency report.
+1. if the changes touched objects, it re-reads the evidence (objects, rooms, settings) and recomputes the confirmed
+   objects and the room model's scores;
+2. it gives the noted changes and the materialised statements' difference to the map's in-memory mirror
+   (`reasoning.mirrors`): retracted statements go through DRed, new ones through semi-naive evaluation;
+3. it submits the inferred graph's difference to the writer (one small job, which commits with the next group), and
+   keeps the consistency report.
+
+The mirrors run in the reasoner's thread, or (`process=True`, as `vimantic serve` runs) in a child process of their
+own, where the parsing and set algebra of step 2, most of a job, take the other core instead of ingestion's
+interpreter.
 
 Jobs run one at a time, in order, so their writes commit in order. A map is loaded (and its inferred graph rewritten
 whole) the first time it changes, after a failed job or write, and after a raw write to its graph
@@ -36,15 +40,16 @@ from kb.errors import StoreUnavailable
 from kb.iris import MapIris
 from kb.records import LayoutRecord
 from kb.store import KnowledgeBase
-from reasoning.closure import inferred_lines, posteriors_of, tbox_ancestors
-from reasoning.consistency import ConsistencyReport, check
-from reasoning.engine import Materialization
+from reasoning.closure import posteriors_of, tbox_ancestors
+from reasoning.consistency import ConsistencyReport
 from reasoning.evidence import read_evidence
 from reasoning.materialise import materialised_statements
+from reasoning.mirror_process import MirrorProcess
+from reasoning.mirrors import GraphChanges, Mirrors, MirrorsLost
 from reasoning.model import THRESHOLD
 from reasoning.priors import Priors, load_priors
 from reasoning.tbox import TBox, load_tbox
-from reasoning.terms import Triple3, canonical, graph_triples
+from reasoning.terms import Triple3, graph_dump
 
 if TYPE_CHECKING:  # reasoning reads the ingestion's feed; it needs nothing else of the ingest layer
     from ingest.events import ChangeEvent
@@ -57,12 +62,14 @@ T = TypeVar("T")
 
 @dataclass
 class _LiveMap:
+    """What the reasoner keeps of a map beside its mirror."""
+
     iris: MapIris
-    engine: Materialization
-    by_subject: dict[str, set[Triple3]]
-    """The map graph's statements by subject as loaded, and replaced subjects' since, to retract a replaced
-    subject's old statements."""
     materialised: set[Triple3]
+    """The confirmed objects and room scores as statements, as last given to the mirror."""
+    asserted: int = 0
+    inferred: int = 0
+    """Statements of the map graph and of the inferred graph when the map was loaded."""
     layout: LayoutRecord | None = None
     """The map's layout as last read (it changes only with a layout event)."""
 
@@ -77,9 +84,19 @@ class LiveReasoning:
     """
 
     def __init__(
-        self, kb: KnowledgeBase, ingestion: Ingestion, *, threshold: float = THRESHOLD, min_interval: float = 0.0, max_share: float = 0.25
+        self,
+        kb: KnowledgeBase,
+        ingestion: Ingestion,
+        *,
+        threshold: float = THRESHOLD,
+        min_interval: float = 0.0,
+        max_share: float = 0.25,
+        process: bool = False,
     ) -> None:
         self.kb = kb
+        self.process = process
+        """Whether the mirrors run in a child process (`reasoning.mirror_process`) rather than the reasoner's thread."""
+        self._mirrors: Mirrors | MirrorProcess | None = None
         self.ingestion = ingestion
         self.threshold = threshold
         self.min_interval = min_interval
@@ -116,6 +133,8 @@ class LiveReasoning:
         if self._invalidated in self.ingestion.invalidation_listeners:
             self.ingestion.invalidation_listeners.remove(self._invalidated)
         self._worker.shutdown(wait=True)
+        if self._mirrors is not None:
+            self._mirrors.close()
 
     # --------------------------------------------------------------------------------------- public
     @property
@@ -124,6 +143,14 @@ class LiveReasoning:
         if self._tbox is None:
             self._tbox = load_tbox(self.kb)
         return self._tbox
+
+    @property
+    def mirrors(self) -> Mirrors | MirrorProcess:
+        """The maps' mirrors (made on first use, with the T-box)."""
+        if self._mirrors is None:
+            tbox = self.tbox
+            self._mirrors = MirrorProcess(tbox.schema, tbox.closure) if self.process else Mirrors(tbox.schema, tbox.closure)
+        return self._mirrors
 
     @property
     def priors(self) -> Priors:
@@ -141,7 +168,7 @@ class LiveReasoning:
         statements of the map graph and of the inferred graph."""
 
         def counts(state: _LiveMap | None) -> tuple[int, int]:
-            return (0, 0) if state is None else (sum(len(ts) for ts in state.by_subject.values()), state.engine.output_count)
+            return (0, 0) if state is None else (state.asserted, state.inferred)
 
         def job() -> Future[tuple[int, int]]:
             self._maps.pop(map_id, None)
@@ -278,7 +305,8 @@ class LiveReasoning:
         self._last_start[map_id] = started
         try:
             if not maps.map_exists(self.kb, map_id):
-                self._maps.pop(map_id, None)
+                if self._maps.pop(map_id, None) is not None:
+                    self.mirrors.forget(map_id)
                 with self._lock:
                     self._reports.pop(map_id, None)
                 return None
@@ -286,11 +314,8 @@ class LiveReasoning:
             iris = MapIris.of(map_id)
             sets = [None if e is None else e.changes for e in pending]
             if state is None or any(c is None or c.drops or getattr(c, "updates", None) for c in sets):
-                state = self._load(iris)
-                changes.drop_graph(iris.inferred)
-                changes.insert(iris.inferred, inferred_lines(state.engine.track()))
+                state, report = self._load(iris, changes)
             else:
-                removed, added = _apply(state, sets)
                 # Confirmed objects and room scores depend on objects, the layout and the settings only: a batch
                 # of localizations, or of detections that changed no object, leaves them as they are.
                 if any(e is None or e.kind != "ingest" or e.objects for e in pending):
@@ -299,11 +324,15 @@ class LiveReasoning:
                     m_out, m_in = self._rematerialise(state)
                 else:
                     m_out, m_in = set(), set()
-                out_added, out_removed = state.engine.update(
-                    asserted_out=removed, asserted_in=added, materialised_out=m_out, materialised_in=m_in
-                )
-                _write_delta(changes, iris.inferred, out_added, out_removed)
-            report = check(state.engine)
+                graph_changes = [GraphChanges.of(c, iris.graph) for c in sets if c is not None]
+                try:
+                    updated = self.mirrors.update(map_id, graph_changes, m_out, m_in)
+                except MirrorsLost:
+                    self._maps.clear()  # every mirror is gone: the other maps load at their next jobs
+                    state, report = self._load(iris, changes)
+                else:
+                    _write_delta(changes, iris.inferred, updated.added, updated.removed)
+                    report = updated.report
             with self._lock:
                 self._reports[map_id] = report
             self._maps[map_id] = state
@@ -317,15 +346,20 @@ class LiveReasoning:
             self._last_job[map_id] = time.perf_counter() - started
             self.job_seconds.append(self._last_job[map_id])
 
-    def _load(self, iris: MapIris) -> _LiveMap:
-        asserted = graph_triples(self.kb.store, iris.graph)
-        engine = Materialization(self.tbox.schema, self.tbox.closure)
-        state = _LiveMap(iris, engine, {}, set())
-        for t in asserted:
-            state.by_subject.setdefault(t[0], set()).add(t)
+    def _load(self, iris: MapIris, changes: ChangeSet) -> tuple[_LiveMap, ConsistencyReport]:
+        """Load the map into its mirror and record its inferred graph whole (replacing what it had)."""
+        dump = graph_dump(self.kb.store, iris.graph)
+        state = _LiveMap(iris, set())
         state.materialised = set(self._materialised(state))
-        engine.load(asserted, state.materialised)
-        return state
+        try:
+            loaded = self.mirrors.load(iris.map_id, dump, state.materialised)
+        except MirrorsLost:
+            self._maps.clear()
+            loaded = self.mirrors.load(iris.map_id, dump, state.materialised)
+        state.asserted, state.inferred = loaded.asserted, len(loaded.inferred)
+        changes.drop_graph(iris.inferred)
+        changes.insert(iris.inferred, loaded.inferred)
+        return state, loaded.report
 
     def _materialised(self, state: _LiveMap) -> list[Triple3]:
         if state.layout is None:
@@ -372,46 +406,3 @@ def _relay(done: Future[Future[T]], proxy: Future[T]) -> None:
             proxy.set_result(written.result())
 
     done.result().add_done_callback(resolve)
-
-
-def _apply(state: _LiveMap, pending: list[ChangeSet | None]) -> tuple[set[Triple3], set[Triple3]]:
-    """Apply committed change sets, in order, to the mirror; returns the net (removed, added) statements.
-
-    Only replaced subjects (objects, robots, settings) need their statements by subject, to retract the old ones;
-    the others (frames, detections, the layout) are looked up in the engine's asserted statements.
-    """
-    graph = state.iris.graph
-    by_subject = state.by_subject
-    is_asserted = state.engine.is_asserted
-    removed: set[Triple3] = set()
-    added: set[Triple3] = set()
-
-    def take(t: Triple3) -> None:
-        if t in added:
-            added.discard(t)
-        elif t not in removed and is_asserted(t):
-            removed.add(t)
-        else:
-            return
-        held = by_subject.get(t[0])
-        if held is not None:
-            held.discard(t)
-
-    for changes in pending:
-        assert changes is not None
-        # The writer's order within one change set: DELETE DATA, DELETE WHERE of replaced subjects, INSERT DATA.
-        for t in canonical(changes.deletes.get(graph, ())):
-            take(t)
-        replaced = changes.replacements.get(graph, {})
-        for subject in replaced:
-            for t in list(by_subject.get(f"<{subject}>", ())):
-                take(t)
-        mirrored = canonical([x for block in replaced.values() for x in block])
-        for t in (*canonical([*changes.inserts.get(graph, ()), *changes.appends.get(graph, ())]), *mirrored):
-            if t in removed:
-                removed.discard(t)
-            elif t not in added and not is_asserted(t):
-                added.add(t)
-        for t in mirrored:
-            by_subject.setdefault(t[0], set()).add(t)
-    return removed, added

@@ -119,8 +119,12 @@ def canonical(lines: Iterable[str]) -> list[Triple3]:
 
 def graph_triples(store: Store, graph: str) -> list[Triple3]:
     """Every statement of a named graph, as N-Triples terms."""
-    data = store.dump(format=RdfFormat.N_TRIPLES, from_graph=NamedNode(graph))
-    return parse_dump(data or b"")
+    return parse_dump(graph_dump(store, graph))
+
+
+def graph_dump(store: Store, graph: str) -> bytes:
+    """A named graph as Oxigraph writes it in N-Triples (see `parse_dump`)."""
+    return store.dump(format=RdfFormat.N_TRIPLES, from_graph=NamedNode(graph)) or b""
 
 
 def parse_dump(data: bytes) -> list[Triple3]:

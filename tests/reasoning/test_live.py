@@ -21,9 +21,10 @@ VM = "https://w3id.org/vimantic/ontology#"
 TYPE = "<http://www.w3.org/1999/02/22-rdf-syntax-ns#type>"
 
 
-@pytest.fixture
-def live(service: Service) -> Iterator[LiveReasoning]:
-    reasoner = LiveReasoning(service.kb, service.ingestion)
+@pytest.fixture(params=["thread", "process"])
+def live(service: Service, request: pytest.FixtureRequest) -> Iterator[LiveReasoning]:
+    """Each test twice: the mirrors in the reasoner's thread, and in a child process (as `vimantic serve` runs)."""
+    reasoner = LiveReasoning(service.kb, service.ingestion, process=request.param == "process")
     yield reasoner
     reasoner.close()
 

@@ -12,9 +12,10 @@ import typer
 
 from kb import KnowledgeBase
 from kb.errors import InvalidInput, VimanticError
+from reasoning import LiveReasoning
 from vimantic.cli.output import console, errors
 from vimantic.config import Settings, default_data_dir
-from vimantic.heap import HeapFreezer
+from kb.heap import HeapFreezer
 from vimantic.server import uvicorn_server
 from vimantic.service import Service
 
@@ -70,7 +71,10 @@ def serve(
     # Python for milliseconds at a time: hand it over every millisecond rather than every five. Measured with 50
     # robots (two runs each): 2,349-2,494 vs 2,132-2,309 det/s, ack p99 1.7-2.3 s vs 3.1-3.6 s; batch ingest unchanged.
     sys.setswitchinterval(THREAD_SWITCH_SECONDS)
-    heap = HeapFreezer().start()  # short collections however large the maps grow (see vimantic.heap)
+    # The reasoner's mirrors (each map's closure) in a process of their own: reasoning takes the second core instead
+    # of a quarter of the interpreter. Measured with 50 robots: see reasoning.mirror_process.
+    service.reasoning = LiveReasoning(service.kb, service.ingestion, process=True)
+    heap = HeapFreezer().start()  # short collections however large the maps grow (see kb.heap)
     try:
         uvicorn_server(service, settings, log_level=log_level).run()
     except KeyboardInterrupt:

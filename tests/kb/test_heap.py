@@ -6,7 +6,7 @@ import gc
 import time
 import weakref
 
-from vimantic.heap import HeapFreezer
+from kb.heap import HeapFreezer
 
 
 class Node:

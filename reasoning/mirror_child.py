@@ -1,0 +1,51 @@
+"""The reasoner's child process (`python -m reasoning.mirror_child FD`, started by `reasoning.mirror_process`).
+
+It holds every map's closure: its heap is frozen after each load and every second, so that its collections stay
+short, and thawed and collected every ten minutes (the policy of `kb.heap`, here without a thread).
+"""
+
+from __future__ import annotations
+
+import gc
+import sys
+import time
+from multiprocessing.connection import Connection
+from typing import Any
+
+from kb.heap import FREEZE_EVERY, RECLAIM_EVERY
+from reasoning.mirrors import Mirrors
+
+
+def _child_main(conn: Connection) -> None:
+    """The child's loop: (schema, background) first, then (method, args) in, ("ok", result) or ("error", exc) out."""
+    schema, background = conn.recv()
+    mirrors = Mirrors(schema, background)
+    frozen = thawed = time.monotonic()
+    while True:
+        try:
+            message = conn.recv()
+        except (EOFError, OSError):
+            return
+        if message is None:
+            return
+        method, args = message
+        try:
+            reply: tuple[str, Any] = ("ok", getattr(mirrors, method)(*args))
+        except Exception as error:  # noqa: BLE001 - raised again in the parent
+            reply = ("error", error)
+        try:
+            conn.send(reply)
+        except (OSError, ValueError):
+            return
+        now = time.monotonic()
+        if now - thawed >= RECLAIM_EVERY:
+            gc.unfreeze()
+            gc.collect()
+            thawed = now
+        if method == "load" or now - frozen >= FREEZE_EVERY:
+            gc.freeze()
+            frozen = now
+
+
+if __name__ == "__main__":
+    _child_main(Connection(int(sys.argv[1])))
