@@ -29,6 +29,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable
+from concurrent import futures
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -40,7 +41,7 @@ from kb.errors import StoreUnavailable
 from kb.iris import MapIris
 from kb.records import LayoutRecord
 from kb.store import KnowledgeBase
-from reasoning.closure import posteriors_of, tbox_ancestors
+from reasoning.closure import inferred_lines, posteriors_of, tbox_ancestors
 from reasoning.consistency import ConsistencyReport
 from reasoning.evidence import read_evidence
 from reasoning.materialise import materialised_statements
@@ -97,6 +98,8 @@ class LiveReasoning:
         self.process = process
         """Whether the mirrors run in a child process (`reasoning.mirror_process`) rather than the reasoner's thread."""
         self._mirrors: Mirrors | MirrorProcess | None = None
+        self._last_write: Future[object] | None = None
+        """The reasoner's last write to an inferred graph (set and read in the reasoner's thread)."""
         self.ingestion = ingestion
         self.threshold = threshold
         self.min_interval = min_interval
@@ -285,7 +288,8 @@ class LiveReasoning:
             changes.merge(out)
             return result
 
-        return self.kb.writer.submit(merge, rollback=lambda: self._invalidated(map_id), overlap=True)
+        written = self._last_write = self.kb.writer.submit(merge, rollback=lambda: self._invalidated(map_id), overlap=True)
+        return written
 
     def _relayed(self, work: Future[Future[T]]) -> Future[T]:
         """A future of `work`'s write (what `settled` waits for, like a scheduled job)."""
@@ -347,18 +351,28 @@ class LiveReasoning:
             self.job_seconds.append(self._last_job[map_id])
 
     def _load(self, iris: MapIris, changes: ChangeSet) -> tuple[_LiveMap, ConsistencyReport]:
-        """Load the map into its mirror and record its inferred graph whole (replacing what it had)."""
+        """Load the map into its mirror and record how its stored inferred graph differs from what it entails.
+
+        Only the difference is written: after a restart a large map's inferred graph is usually right already
+        (845k statements for a 100k-detection map took 53 s to write again, inside a transaction). The stored
+        graph is read once this reasoner's earlier writes are committed: only they change it."""
+        if self._last_write is not None:
+            futures.wait([self._last_write])
         dump = graph_dump(self.kb.store, iris.graph)
         state = _LiveMap(iris, set())
         state.materialised = set(self._materialised(state))
+        stored = graph_dump(self.kb.store, iris.inferred)
         try:
-            loaded = self.mirrors.load(iris.map_id, dump, state.materialised)
+            loaded = self.mirrors.load(iris.map_id, dump, state.materialised, stored)
         except MirrorsLost:
             self._maps.clear()
-            loaded = self.mirrors.load(iris.map_id, dump, state.materialised)
-        state.asserted, state.inferred = loaded.asserted, len(loaded.inferred)
-        changes.drop_graph(iris.inferred)
-        changes.insert(iris.inferred, loaded.inferred)
+            loaded = self.mirrors.load(iris.map_id, dump, state.materialised, stored)
+        state.asserted, state.inferred = loaded.asserted, loaded.inferred
+        if loaded.whole:
+            changes.drop_graph(iris.inferred)
+            changes.insert(iris.inferred, inferred_lines(loaded.added))
+        else:
+            _write_delta(changes, iris.inferred, loaded.added, loaded.removed)
         return state, loaded.report
 
     def _materialised(self, state: _LiveMap) -> list[Triple3]:

@@ -35,8 +35,8 @@ class MirrorProcess:
     >>> from reasoning.schema import compile_schema
     >>> sub = "<http://www.w3.org/2000/01/rdf-schema#subClassOf>"
     >>> mirrors = MirrorProcess(compile_schema([("<urn:Cup>", sub, "<urn:Thing>")]), ())
-    >>> mirrors.load("m", b"<urn:c1> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <urn:Cup> .\\n", []).inferred
-    ['<urn:c1> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <urn:Thing> .']
+    >>> mirrors.load("m", b"<urn:c1> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <urn:Cup> .\\n", [], b"").added
+    {('<urn:c1>', '<http://www.w3.org/1999/02/22-rdf-syntax-ns#type>', '<urn:Thing>')}
     >>> mirrors.close()
     """
 
@@ -54,8 +54,8 @@ class MirrorProcess:
     def pid(self) -> int | None:
         return None if self._process is None else self._process.pid
 
-    def load(self, map_id: str, dump: bytes, materialised: Iterable[Triple3]) -> Loaded:
-        return self._call("load", map_id, dump, list(materialised))  # type: ignore[no-any-return]
+    def load(self, map_id: str, dump: bytes, materialised: Iterable[Triple3], stored: bytes) -> Loaded:
+        return self._call("load", map_id, dump, list(materialised), stored)  # type: ignore[no-any-return]
 
     def update(
         self, map_id: str, changes: list[GraphChanges], materialised_out: set[Triple3], materialised_in: set[Triple3]

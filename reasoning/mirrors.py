@@ -14,7 +14,6 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from kb.changes import ChangeSet
-from reasoning.closure import inferred_lines
 from reasoning.consistency import ConsistencyReport, check
 from reasoning.engine import Materialization
 from reasoning.schema import Schema
@@ -47,12 +46,18 @@ class GraphChanges:
 
 @dataclass(frozen=True)
 class Loaded:
-    """A map loaded into its mirror: its inferred graph whole (sorted lines) and what it was built from."""
+    """A map loaded into its mirror: how its inferred graph differs from the one stored, and the graph's sizes."""
 
-    inferred: list[str]
+    added: set[Triple3]
+    removed: set[Triple3]
     asserted: int
     """Statements of the map graph."""
+    inferred: int
+    """Statements of the inferred graph, as it should be."""
     report: ConsistencyReport
+    whole: bool = False
+    """The stored graph holds blank nodes (a client wrote them), which SPARQL cannot delete by name: replace the
+    graph with `added`, which is then all of it."""
 
 
 @dataclass(frozen=True)
@@ -77,8 +82,8 @@ class Mirrors:
     >>> from reasoning.schema import compile_schema
     >>> sub = "<http://www.w3.org/2000/01/rdf-schema#subClassOf>"
     >>> mirrors = Mirrors(compile_schema([("<urn:Cup>", sub, "<urn:Thing>")]), ())
-    >>> mirrors.load("m", b"", []).inferred
-    []
+    >>> mirrors.load("m", b"", [], b"").inferred
+    0
     >>> cup = GraphChanges([], {}, ["<urn:c1> <http://www.w3.org/1999/02/22-rdf-syntax-ns#type> <urn:Cup> ."])
     >>> sorted(mirrors.update("m", [cup], set(), set()).added)
     [('<urn:c1>', '<http://www.w3.org/1999/02/22-rdf-syntax-ns#type>', '<urn:Thing>')]
@@ -89,8 +94,10 @@ class Mirrors:
         self.background = frozenset(background)
         self._maps: dict[str, _Mirror] = {}
 
-    def load(self, map_id: str, dump: bytes, materialised: Iterable[Triple3]) -> Loaded:
-        """(Re)load a map from its graph's N-Triples dump (as Oxigraph writes it) and its materialised statements."""
+    def load(self, map_id: str, dump: bytes, materialised: Iterable[Triple3], stored: bytes) -> Loaded:
+        """(Re)load a map from its graph's N-Triples dump (as Oxigraph writes it) and its materialised statements;
+        `stored` is its inferred graph's dump, to which the difference is computed (after a restart, usually none:
+        a large map's inferred graph is hundreds of thousands of statements, a minute to write again)."""
         self._maps.pop(map_id, None)
         asserted = parse_dump(dump)
         engine = Materialization(self.schema, self.background)
@@ -98,9 +105,12 @@ class Mirrors:
         for t in asserted:
             by_subject.setdefault(t[0], set()).add(t)
         engine.load(asserted, materialised)
-        inferred = inferred_lines(engine.track())
+        output = engine.track()
+        before = set(parse_dump(stored))
         self._maps[map_id] = _Mirror(engine, by_subject)
-        return Loaded(inferred, len(asserted), check(engine))
+        if any(s[0] == "_" or o[0] == "_" for s, _, o in before - output):
+            return Loaded(output, set(), len(asserted), len(output), check(engine), whole=True)
+        return Loaded(output - before, before - output, len(asserted), len(output), check(engine))
 
     def update(
         self, map_id: str, changes: list[GraphChanges], materialised_out: set[Triple3], materialised_in: set[Triple3]

@@ -29,7 +29,7 @@ def test_the_process_answers_as_the_thread_does() -> None:
     local, child = Mirrors(schema, ()), MirrorProcess(schema, ())
     try:
         dump = (cup(1) + "\n").encode()
-        assert local.load("m", dump, []).inferred == child.load("m", dump, []).inferred
+        assert local.load("m", dump, [], b"") == child.load("m", dump, [], b"")
         steps = [
             [GraphChanges([], {}, [cup(2), cup(3)])],
             [GraphChanges([cup(2)], {}, []), GraphChanges([], {"urn:c4": [cup(4)]}, [])],
@@ -48,7 +48,7 @@ def test_the_process_answers_as_the_thread_does() -> None:
 def test_a_killed_child_is_replaced_and_says_its_maps_are_lost() -> None:
     child = MirrorProcess(compile_schema(SCHEMA), ())
     try:
-        child.load("m", (cup(1) + "\n").encode(), [])
+        child.load("m", (cup(1) + "\n").encode(), [], b"")
         assert child.pid is not None
         os.kill(child.pid, signal.SIGKILL)
         with pytest.raises(MirrorsLost):
@@ -56,7 +56,7 @@ def test_a_killed_child_is_replaced_and_says_its_maps_are_lost() -> None:
         assert child.restarts == 1
         with pytest.raises(KeyError):
             child.update("m", [], set(), set())  # the new child knows no map
-        assert child.load("m", b"", []).inferred == []
+        assert child.load("m", b"", [], b"").inferred == 0
     finally:
         child.close()
 

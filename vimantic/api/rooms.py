@@ -215,10 +215,11 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     live = live_reasoning(app)
     # Close the T-box now (about a second of owlrl), not inside the first write job, which would stall ingestion.
     await asyncio.to_thread(lambda: live.tbox)
-    # Bring every map's inferred graph up to date with the store before serving (a previous process may have
-    # stopped between an ingest and its reasoning): one rebuild per map.
-    for future in [live.refresh(map_id) for map_id in app.state.service.maps()]:
-        await asyncio.wrap_future(future)
+    # Bring every map's inferred graph up to date with the store (a previous process may have stopped between an
+    # ingest and its reasoning): one rebuild per map, in the reasoner's thread, while the service already answers
+    # (a 100k-detection map takes about 20 s; `settled()` waits for it, and so do the reasoning jobs of new writes).
+    for map_id in app.state.service.maps():
+        live.refresh(map_id)
     try:
         yield
     finally:
