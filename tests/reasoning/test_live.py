@@ -177,3 +177,26 @@ def test_deleting_a_map_forgets_it_and_a_new_map_of_that_name_starts_afresh(serv
     live.settled().result()
     assert has_type(service, iris, "bed", "Bedroom")
     assert not has_type(service, iris, "bath", "Bathroom")
+
+
+def test_a_reload_writes_only_what_the_stored_inferred_graph_lacks_or_has_too_many(service: Service, live: LiveReasoning) -> None:
+    iris = new_map(service)
+    see(service, "home", "toilet", 3, start_seq=1)
+    live.settled().result()
+    commits = service.kb.writer.commits
+    assert live.refresh("home").result()[1] == len(inferred(service, iris))
+    assert service.kb.writer.commits == commits  # the stored graph was right: nothing to write
+    # A stale statement, one missing, and a client's blank node (which SPARQL cannot delete by name): a reload
+    # puts the graph right.
+    kept = next(iter(inferred(service, iris)))
+
+    def damage(changes: ChangeSet) -> None:
+        changes.delete(iris.inferred, [f"{kept[0]} {kept[1]} {kept[2]} ."])
+        changes.insert(iris.inferred, [nt.triple(nt.iri("urn:x:stale"), TYPE, nt.iri(VM + "Bathroom"))])
+
+    service.kb.writer.submit(damage).result()
+    live.refresh("home").result()
+    assert inferred(service, iris) == reason_map(service.kb, "home").output()
+    service.kb.store.update(f"INSERT DATA {{ GRAPH <{iris.inferred}> {{ _:b <{VM}room> <{iris.room('bath')}> }} }}")
+    live.refresh("home").result()
+    assert inferred(service, iris) == reason_map(service.kb, "home").output()
