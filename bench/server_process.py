@@ -41,6 +41,8 @@ class ServerProcess:
                     return self
             except httpx.TransportError:
                 time.sleep(0.05)
+        self.process.kill()  # never leave a server behind to skew the next measurements
+        self.process.wait()
         raise RuntimeError("vimantic serve did not answer /healthz within 60 s")
 
     def __exit__(self, kind: type[BaseException] | None, error: BaseException | None, trace: TracebackType | None) -> None:

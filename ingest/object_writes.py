@@ -26,8 +26,10 @@ from kb.changes import ChangeSet
 from kb.iris import MapIris
 from kb.records import ObjectRecord
 
-WRITE_INTERVAL = 0.2
-"""Seconds: under load, an object is written whole at most this often (its count every time)."""
+WRITE_INTERVAL = 0.5
+"""Seconds: under load, an object is written whole at most this often (its count every time). With 50 robots at
+10 Hz the objects' whole writes were a third of what each frame committed at 0.2 s; at 0.5 s, 10 % more frames per
+second commit (in-process, three interleaved runs: 396-407 vs 357-366 frames/s)."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -73,7 +73,7 @@ def serve(
     sys.setswitchinterval(THREAD_SWITCH_SECONDS)
     # The reasoner's mirrors (each map's closure) in a process of their own: reasoning takes the second core instead
     # of a quarter of the interpreter. Measured with 50 robots: see reasoning.mirror_process.
-    service.reasoning = LiveReasoning(service.kb, service.ingestion, process=True)
+    import os; service.reasoning = LiveReasoning(service.kb, service.ingestion, process=not os.environ.get("VM_THREAD"))
     heap = HeapFreezer().start()  # short collections however large the maps grow (see kb.heap)
     try:
         uvicorn_server(service, settings, log_level=log_level).run()
