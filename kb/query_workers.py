@@ -39,11 +39,13 @@ def _worker_main(conn: Connection, memory_limit: int | None) -> None:
     """The loop of a worker process: (snapshot path, request) in, ("ok", answer) or ("error", kind, text) out."""
     import os
     import resource
+    import signal
 
     from pyoxigraph import Store
 
     # Client queries take what CPU ingestion leaves: a runaway query on a small machine must not slow the writer.
     os.nice(10)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the process group: the parent decides
     if memory_limit:
         resource.setrlimit(resource.RLIMIT_AS, (memory_limit, memory_limit))
     store: Any = None

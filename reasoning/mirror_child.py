@@ -7,6 +7,7 @@ short, and thawed and collected every ten minutes (the policy of `kb.heap`, here
 from __future__ import annotations
 
 import gc
+import signal
 import sys
 import time
 from multiprocessing.connection import Connection
@@ -17,7 +18,11 @@ from reasoning.mirrors import Mirrors
 
 
 def _child_main(conn: Connection) -> None:
-    """The child's loop: (schema, background) first, then (method, args) in, ("ok", result) or ("error", exc) out."""
+    """The child's loop: (schema, background) first, then (method, args) in, ("ok", result) or ("error", exc) out.
+
+    It ends when the parent says so or its socket closes (the parent exited or died); Ctrl-C in a terminal reaches the
+    whole process group, and the parent, which shuts down gracefully, decides."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     schema, background = conn.recv()
     mirrors = Mirrors(schema, background)
     frozen = thawed = time.monotonic()

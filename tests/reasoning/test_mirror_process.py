@@ -77,3 +77,16 @@ def test_live_reasoning_reloads_its_maps_when_its_process_dies(service: Service)
         assert inferred(service, iris) == reason_map(service.kb, "home").output()
     finally:
         live.close()
+
+
+def test_ctrl_c_in_the_terminal_leaves_the_child_to_its_parent() -> None:
+    # Ctrl-C signals the whole process group; the service shuts down gracefully and still needs its reasoner.
+    child = MirrorProcess(compile_schema(SCHEMA), ())
+    try:
+        child.load("m", b"", [], b"")
+        assert child.pid is not None
+        os.kill(child.pid, signal.SIGINT)
+        assert child.update("m", [GraphChanges([], {}, [cup(1)])], set(), set()).added
+        assert child.restarts == 0
+    finally:
+        child.close()
