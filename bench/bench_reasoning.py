@@ -56,10 +56,15 @@ def run(quick: bool) -> list[Result]:
 
 # ------------------------------------------------------------------------------------------------ freshness
 def freshness(quick: bool) -> list[Result]:
+    """The reasoner's mirrors in its thread (the library's default) and in a child process (as `vimantic serve` runs)."""
+    return [*_freshness(quick, process=False), *_freshness(quick, process=True)]
+
+
+def _freshness(quick: bool, *, process: bool) -> list[Result]:
     simulation = generate(0, house="small", duration=60.0 if quick else None)
     map_id = simulation.layout["map"]
     with tempfile.TemporaryDirectory() as folder, Service.open(Path(folder) / "store") as service:
-        live = LiveReasoning(service.kb, service.ingestion)
+        live = LiveReasoning(service.kb, service.ingestion, process=process)
         service.ingestion.put_map(map_id, LayoutIn.model_validate(simulation.layout)).result()
         messages = simulation.messages
         split = int(len(messages) * 0.8)
@@ -82,10 +87,11 @@ def freshness(quick: bool) -> list[Result]:
     detections = sum(len(m.get("detections", [])) for m in messages)
     p95 = sorted(fresh)[int(0.95 * (len(fresh) - 1))]
     note = f"{len(fresh)} batches of 10 messages; map of {objects} objects, {detections} detections; p95 {p95 * 1000:.1f} ms"
+    where = "mirrors in a child process, as vimantic serve" if process else "mirrors in the reasoner's thread"
     return [
-        Result(TOPIC, "fresh after a batch (batch commit to inferred commit), median", statistics.median(fresh) * 1000, "ms",
+        Result(TOPIC, f"fresh after a batch (batch commit to inferred commit), median; {where}", statistics.median(fresh) * 1000, "ms",
                higher_is_better=False, target="≤ 50 ms", note=note),
-        Result(TOPIC, "reasoning job (compute only), median", statistics.median(jobs) * 1000 if jobs else 0.0, "ms",
+        Result(TOPIC, f"reasoning job, median; {where}", statistics.median(jobs) * 1000 if jobs else 0.0, "ms",
                higher_is_better=False, note="DRed + semi-naive update of the map's closure, room model, consistency check"),
     ]
 

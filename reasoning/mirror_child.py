@@ -7,6 +7,7 @@ short, and thawed and collected every ten minutes (the policy of `kb.heap`, here
 from __future__ import annotations
 
 import gc
+import os
 import signal
 import sys
 import time
@@ -16,6 +17,9 @@ from typing import Any
 from kb.heap import FREEZE_EVERY, RECLAIM_EVERY
 from reasoning.mirrors import Mirrors
 
+NICENESS = 5
+"""The child's scheduling priority below the service's (what `os.nice` adds)."""
+
 
 def _child_main(conn: Connection) -> None:
     """The child's loop: (schema, background) first, then (method, args) in, ("ok", result) or ("error", exc) out.
@@ -23,6 +27,9 @@ def _child_main(conn: Connection) -> None:
     It ends when the parent says so or its socket closes (the parent exited or died); Ctrl-C in a terminal reaches the
     whole process group, and the parent, which shuts down gracefully, decides."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # Ingestion first: on a small machine the child takes the CPU that acknowledging writes leaves (four interleaved
+    # pairs of 60k-detection HTTP ingest runs: 4,970-5,592 det/s niced vs 4,656-5,386 det/s not).
+    os.nice(NICENESS)
     schema, background = conn.recv()
     mirrors = Mirrors(schema, background)
     frozen = thawed = time.monotonic()
