@@ -45,6 +45,21 @@ class ServerProcess:
         self.process.wait()
         raise RuntimeError("vimantic serve did not answer /healthz within 60 s")
 
+    def wait_quiet(self, *, busy: float = 0.05, window: float = 1.0, timeout: float = 120.0) -> float:
+        """Wait until the server and its children (the reasoner's, the query workers) have used under `busy` of a
+        core for `window` seconds, so that what follows is measured on a server that has caught up (live reasoning
+        after a large ingest takes seconds); returns the seconds waited. Linux (/proc)."""
+        assert self.process is not None
+        started = time.monotonic()
+        last = _cpu_seconds(self.process.pid)
+        while time.monotonic() - started < timeout:
+            time.sleep(window)
+            now = _cpu_seconds(self.process.pid)
+            if now - last < busy * window:
+                break
+            last = now
+        return time.monotonic() - started
+
     def __exit__(self, kind: type[BaseException] | None, error: BaseException | None, trace: TracebackType | None) -> None:
         assert self.process is not None
         self.process.terminate()
@@ -53,3 +68,20 @@ class ServerProcess:
         except subprocess.TimeoutExpired:
             self.process.kill()
             self.process.wait()
+
+
+def _cpu_seconds(pid: int) -> float:
+    """CPU seconds (user + system) of a process and its children, from /proc."""
+    total = 0.0
+    pending = [pid]
+    while pending:
+        current = pending.pop()
+        try:
+            with open(f"/proc/{current}/stat") as stat:
+                fields = stat.read().rsplit(")", 1)[1].split()
+            with open(f"/proc/{current}/task/{current}/children") as children:
+                pending.extend(int(c) for c in children.read().split())
+        except (FileNotFoundError, ProcessLookupError):
+            continue
+        total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    return total
