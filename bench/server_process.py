@@ -79,8 +79,9 @@ def _cpu_seconds(pid: int) -> float:
         try:
             with open(f"/proc/{current}/stat") as stat:
                 fields = stat.read().rsplit(")", 1)[1].split()
-            with open(f"/proc/{current}/task/{current}/children") as children:
-                pending.extend(int(c) for c in children.read().split())
+            for task in os.listdir(f"/proc/{current}/task"):  # children are listed under the thread that started them
+                with open(f"/proc/{current}/task/{task}/children") as children:
+                    pending.extend(int(c) for c in children.read().split())
         except (FileNotFoundError, ProcessLookupError):
             continue
         total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")

@@ -26,8 +26,8 @@ def check_token(expected: str | None, header: str | None) -> None:
         raise Unauthorized("the bearer token is wrong")
 
 
-def require_writer(request: Request) -> None:
-    """FastAPI dependency for write routes."""
+async def require_writer(request: Request) -> None:
+    """FastAPI dependency for write routes (a coroutine, so that it runs on the event loop: see `vimantic.api.deps`)."""
     check_token(request.app.state.settings.token, request.headers.get("authorization"))
 
 

@@ -14,11 +14,13 @@ from vimantic.service import Service
 T = TypeVar("T")
 
 
-def get_service(request: Request) -> Service:
+# The dependencies are coroutines although they never wait: FastAPI runs a plain function dependency in its thread
+# pool, a round trip through another thread (and the interpreter lock) for every request.
+async def get_service(request: Request) -> Service:
     return request.app.state.service  # type: ignore[no-any-return]
 
 
-def get_settings(request: Request) -> Settings:
+async def get_settings(request: Request) -> Settings:
     return request.app.state.settings  # type: ignore[no-any-return]
 
 
