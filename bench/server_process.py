@@ -45,19 +45,14 @@ class ServerProcess:
         self.process.wait()
         raise RuntimeError("vimantic serve did not answer /healthz within 60 s")
 
-    def wait_quiet(self, *, busy: float = 0.05, window: float = 1.0, timeout: float = 120.0) -> float:
-        """Wait until the server and its children (the reasoner's, the query workers) have used under `busy` of a
-        core for `window` seconds, so that what follows is measured on a server that has caught up (live reasoning
-        after a large ingest takes seconds); returns the seconds waited. Linux (/proc)."""
-        assert self.process is not None
+    def wait_reasoned(self, *, timeout: float = 300.0) -> float:
+        """Wait until live reasoning has caught up with every committed change (`/healthz` says no reasoning job is
+        pending), so that what follows is measured on a server at rest; returns the seconds waited."""
         started = time.monotonic()
-        last = _cpu_seconds(self.process.pid)
         while time.monotonic() - started < timeout:
-            time.sleep(window)
-            now = _cpu_seconds(self.process.pid)
-            if now - last < busy * window:
+            if httpx.get(self.url + "/healthz", timeout=10).json().get("reasoning_pending", 0) == 0:
                 break
-            last = now
+            time.sleep(0.25)
         return time.monotonic() - started
 
     def __exit__(self, kind: type[BaseException] | None, error: BaseException | None, trace: TracebackType | None) -> None:
@@ -68,21 +63,3 @@ class ServerProcess:
         except subprocess.TimeoutExpired:
             self.process.kill()
             self.process.wait()
-
-
-def _cpu_seconds(pid: int) -> float:
-    """CPU seconds (user + system) of a process and its children, from /proc."""
-    total = 0.0
-    pending = [pid]
-    while pending:
-        current = pending.pop()
-        try:
-            with open(f"/proc/{current}/stat") as stat:
-                fields = stat.read().rsplit(")", 1)[1].split()
-            for task in os.listdir(f"/proc/{current}/task"):  # children are listed under the thread that started them
-                with open(f"/proc/{current}/task/{task}/children") as children:
-                    pending.extend(int(c) for c in children.read().split())
-        except (FileNotFoundError, ProcessLookupError):
-            continue
-        total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-    return total

@@ -161,6 +161,12 @@ class LiveReasoning:
             self._priors = load_priors(self.kb)
         return self._priors
 
+    @property
+    def pending(self) -> int:
+        """Reasoning jobs queued or running whose writes are not committed yet (what `settled` waits for)."""
+        with self._lock:
+            return len(self._unfinished)
+
     def report(self, map_id: str) -> ConsistencyReport | None:
         """The consistency report of the map's last reasoning job, if one ran."""
         with self._lock:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterator
 
 import pytest
@@ -200,3 +201,16 @@ def test_a_reload_writes_only_what_the_stored_inferred_graph_lacks_or_has_too_ma
     service.kb.store.update(f"INSERT DATA {{ GRAPH <{iris.inferred}> {{ _:b <{VM}room> <{iris.room('bath')}> }} }}")
     live.refresh("home").result()
     assert inferred(service, iris) == reason_map(service.kb, "home").output()
+
+
+def test_pending_counts_the_reasoning_not_yet_committed(service: Service, live: LiveReasoning) -> None:
+    new_map(service)
+    live.settled().result()
+    assert live.pending == 0
+    gate = threading.Event()
+    live._worker.submit(gate.wait)  # hold the reasoner's thread: the next change's job waits behind it
+    see(service, "home", "toilet", 1, start_seq=1)
+    assert live.pending >= 1
+    gate.set()
+    live.settled().result()
+    assert live.pending == 0

@@ -27,4 +27,5 @@ def healthz(service: Service = Depends(get_service)) -> HealthOut:
         path=where,
         maps=len(service.maps()),
         version=__version__,
+        reasoning_pending=0 if service.reasoning is None else service.reasoning.pending,
     )

@@ -315,6 +315,10 @@ class HealthOut(BaseModel):
     path: str | None = Field(description="The store directory, or the remote store's query URL.")
     maps: int
     version: str
+    reasoning_pending: int = Field(
+        0, description="Reasoning jobs queued or running whose inferred-graph writes are not committed yet (0: every map's "
+        "inferred graph follows every committed change)."
+    )
 
 
 class DetectionOut(BaseModel):
