@@ -12,10 +12,10 @@ import typer
 
 from kb import KnowledgeBase
 from kb.errors import InvalidInput, VimanticError
+from kb.heap import HeapFreezer
 from reasoning import LiveReasoning
 from vimantic.cli.output import console, errors
 from vimantic.config import Settings, default_data_dir
-from kb.heap import HeapFreezer
 from vimantic.server import uvicorn_server
 from vimantic.service import Service
 
@@ -72,8 +72,9 @@ def serve(
     # robots (two runs each): 2,349-2,494 vs 2,132-2,309 det/s, ack p99 1.7-2.3 s vs 3.1-3.6 s; batch ingest unchanged.
     sys.setswitchinterval(THREAD_SWITCH_SECONDS)
     # The reasoner's mirrors (each map's closure) in a process of their own: reasoning takes the second core instead
-    # of a quarter of the interpreter. Measured with 50 robots: see reasoning.mirror_process.
-    import os; service.reasoning = LiveReasoning(service.kb, service.ingestion, process=not os.environ.get("VM_THREAD"))
+    # of a quarter of the interpreter. Same-session runs, 50 robots for 20 s: 50,000 detections acked in 20.4-20.5 s
+    # with ack p99 1.8-2.0 s, vs 28.1 s and 8.1 s; HTTP batch ingest 4,830-4,882 vs 4,039-4,668 det/s.
+    service.reasoning = LiveReasoning(service.kb, service.ingestion, process=True)
     heap = HeapFreezer().start()  # short collections however large the maps grow (see kb.heap)
     try:
         uvicorn_server(service, settings, log_level=log_level).run()
