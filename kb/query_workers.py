@@ -15,8 +15,6 @@ dies of it instead of taking the machine's memory; the caller reports it as stop
 from __future__ import annotations
 
 import logging
-import socket
-import subprocess
 import sys
 import threading
 import time
@@ -24,7 +22,7 @@ from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from typing import Any
 
-from kb import errors
+from kb import child_process, errors
 from kb.errors import QueryStopped, QueryTimeout, StoreUnavailable, VimanticError
 from kb.evaluation import QueryAnswer, QueryRequest, evaluate
 from kb.snapshots import Snapshot, Snapshots
@@ -39,42 +37,33 @@ def _worker_main(conn: Connection, memory_limit: int | None) -> None:
     """The loop of a worker process: (snapshot path, request) in, ("ok", answer) or ("error", kind, text) out."""
     import os
     import resource
-    import signal
 
     from pyoxigraph import Store
 
     # Client queries take what CPU ingestion leaves: a runaway query on a small machine must not slow the writer.
     os.nice(10)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the process group: the parent decides
     if memory_limit:
         resource.setrlimit(resource.RLIMIT_AS, (memory_limit, memory_limit))
     store: Any = None
     opened: str | None = None
-    while True:
-        try:
-            message = conn.recv()
-        except (EOFError, OSError):
-            return
-        if message is None:
-            return
+
+    def answer(message: tuple[str, QueryRequest]) -> tuple[Any, ...]:
+        nonlocal store, opened
         path, request = message
         try:
             if path != opened:
                 store = None  # close the previous snapshot before opening the next
                 store = Store.read_only(path)
                 opened = path
-            answer = evaluate(store, request, time.monotonic() + request.timeout)
-            reply: tuple[Any, ...] = ("ok", answer)
+            return ("ok", evaluate(store, request, time.monotonic() + request.timeout))
         except VimanticError as error:
-            reply = ("error", type(error).__name__, str(error))
+            return ("error", type(error).__name__, str(error))
         except MemoryError:
-            reply = ("error", "QueryStopped", "the query needed more memory than a query worker may use")
+            return ("error", "QueryStopped", "the query needed more memory than a query worker may use")
         except Exception as error:  # noqa: BLE001 - reported to the parent, which logs it
-            reply = ("error", "internal", repr(error))
-        try:
-            conn.send(reply)
-        except (OSError, ValueError):
-            return
+            return ("error", "internal", repr(error))
+
+    child_process.serve(conn, answer)
 
 
 @dataclass(eq=False)
@@ -177,15 +166,8 @@ class WorkerPool:
             raise
 
     def _spawn(self) -> _Worker:
-        # A plain subprocess running this module, rather than multiprocessing's spawn, which would re-run the
-        # parent's __main__ script in the child (any script that embeds vimantic without a __main__ guard).
-        parent, child = socket.socketpair()
-        command = [sys.executable, "-m", "kb.query_workers", str(child.fileno()), str(self._memory_limit or 0)]
-        try:
-            process = subprocess.Popen(command, pass_fds=[child.fileno()], stdin=subprocess.DEVNULL, close_fds=True)
-        finally:
-            child.close()
-        return _Worker(process, Connection(parent.detach()))
+        process, conn = child_process.spawn("kb.query_workers", str(self._memory_limit or 0))
+        return _Worker(process, conn)
 
     def _give_back(self, worker: _Worker, healthy: bool) -> None:
         if not healthy:
@@ -232,16 +214,7 @@ class WorkerPool:
             worker.snapshot = None
 
     def _stop(self, worker: _Worker) -> None:
-        try:
-            worker.conn.send(None)
-        except (OSError, ValueError):
-            pass
-        try:
-            worker.process.wait(2)
-        except subprocess.TimeoutExpired:
-            worker.process.kill()
-            worker.process.wait(2)
-        worker.conn.close()
+        child_process.stop(worker.process, worker.conn, 2.0)
         if worker.snapshot is not None:
             self._snapshots.release(worker.snapshot)
             worker.snapshot = None

@@ -294,7 +294,8 @@ class LiveReasoning:
             changes.merge(out)
             return result
 
-        written = self._last_write = self.kb.writer.submit(merge, rollback=lambda: self._invalidated(map_id), overlap=True)
+        written = self.kb.writer.submit(merge, rollback=lambda: self._invalidated(map_id), overlap=True)
+        self._last_write = written  # type: ignore[assignment]
         return written
 
     def _relayed(self, work: Future[Future[T]]) -> Future[T]:

@@ -12,13 +12,12 @@ If the child dies, the next call starts a new one and raises `MirrorsLost`; the 
 from __future__ import annotations
 
 import logging
-import socket
 import subprocess
-import sys
 import threading
 from collections.abc import Iterable
 from multiprocessing.connection import Connection
 
+from kb import child_process
 from reasoning.mirrors import GraphChanges, Loaded, MirrorsLost, Updated
 from reasoning.schema import Schema
 from reasoning.terms import Triple3
@@ -91,30 +90,11 @@ class MirrorProcess:
         return result
 
     def _start(self) -> None:
-        # A plain subprocess running this module, rather than multiprocessing's spawn, which would re-run the
-        # parent's __main__ script in the child (see kb.query_workers).
-        parent, child = socket.socketpair()
-        command = [sys.executable, "-m", "reasoning.mirror_child", str(child.fileno())]
-        try:
-            self._process = subprocess.Popen(command, pass_fds=[child.fileno()], stdin=subprocess.DEVNULL, close_fds=True)
-        finally:
-            child.close()
-        self._conn = Connection(parent.detach())
+        self._process, self._conn = child_process.spawn("reasoning.mirror_child")
         self._conn.send(self._init)
 
     def _stop(self) -> None:
-        conn, process = self._conn, self._process
+        process, conn = self._process, self._conn
         self._conn = self._process = None
-        if conn is not None:
-            try:
-                conn.send(None)
-            except (OSError, ValueError):
-                pass
-        if process is not None:
-            try:
-                process.wait(STOP_SECONDS)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait(STOP_SECONDS)
-        if conn is not None:
-            conn.close()
+        if process is not None and conn is not None:
+            child_process.stop(process, conn, STOP_SECONDS)

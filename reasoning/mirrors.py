@@ -108,9 +108,10 @@ class Mirrors:
         output = engine.track()
         before = set(parse_dump(stored))
         self._maps[map_id] = _Mirror(engine, by_subject)
+        report = check(engine)
         if any(s[0] == "_" or o[0] == "_" for s, _, o in before - output):
-            return Loaded(output, set(), len(asserted), len(output), check(engine), whole=True)
-        return Loaded(output - before, before - output, len(asserted), len(output), check(engine))
+            return Loaded(output, set(), len(asserted), len(output), report, whole=True)
+        return Loaded(output - before, before - output, len(asserted), len(output), report)
 
     def update(
         self, map_id: str, changes: list[GraphChanges], materialised_out: set[Triple3], materialised_in: set[Triple3]
