@@ -36,8 +36,7 @@ class Transactions:
         inserts: dict[str, list[str]] = {graph: list(lines) for graph, lines in changes.inserts.items()}
         deletes: dict[str, list[str]] = {graph: list(lines) for graph, lines in changes.deletes.items()}
         if bulk and changes.append_count:
-            nquads = [f"{line[:-1]}{iri(graph)} .\n" for graph, block in changes.appends.items() for line in block]
-            self.store.bulk_load("".join(nquads), format=RdfFormat.N_QUADS)
+            self.load(changes.appends)
         else:
             for graph, block in changes.appends.items():
                 inserts.setdefault(graph, []).extend(block)
@@ -84,6 +83,12 @@ class Transactions:
                 self._written[key] = lines
             else:
                 self._written.pop(key, None)
+
+    def load(self, by_graph: Mapping[str, Iterable[str]]) -> None:
+        """Add statements with the bulk loader (not a transaction: see docs/durability.md, "The bulk loader")."""
+        nquads = [f"{line[:-1]}{iri(graph)} .\n" for graph, block in by_graph.items() for line in block]
+        if nquads:
+            self.store.bulk_load("".join(nquads), format=RdfFormat.N_QUADS)
 
 
 def _graph_blocks(by_graph: Mapping[str, Iterable[str]]) -> str:

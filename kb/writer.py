@@ -17,7 +17,7 @@ import logging
 import queue
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
@@ -151,6 +151,27 @@ class Writer:
             self.commits += 1
             return result
         return self.submit(job).result(timeout)
+
+    @property
+    def bulk_threshold(self) -> int:
+        """Appended statements at or above which the bulk loader is worth its fixed cost (see the class)."""
+        return self._bulk_threshold
+
+    def load_aside(self, by_graph: Mapping[str, Iterable[str]]) -> None:
+        """Bulk-load statements now, in the caller's thread, beside the queue: the groups go on committing
+        meanwhile instead of waiting behind the load (a large one takes a second or more).
+
+        Only for statements that no job in the queue deletes, whose order against the caller's own later deletes
+        the caller keeps (it waits for its earlier writes first, and loads before it submits what depends on it):
+        the live reasoner's new entailments. Like the bulk path of a commit, not atomic (docs/durability.md).
+
+        Raises:
+            StoreUnavailable: the writer is closed.
+            OSError, RuntimeError: what the store raised (part of the statements may be stored).
+        """
+        if self._closed:
+            raise StoreUnavailable("the store is closed; no more writes are accepted")
+        self._transactions.load(by_graph)
 
     def barrier(self) -> None:
         """From inside a job: return once every earlier group is committed, so that the store shows it (the jobs

@@ -284,7 +284,23 @@ class LiveReasoning:
         """Submit a job's inferred-graph changes; the future resolves with `result` once they are committed.
 
         The write job only merges `out` (it reads nothing), so it may run while earlier groups commit. If its commit
-        fails, the mirror is ahead of the store: the map is reloaded by the next job, queued at once."""
+        fails, the mirror is ahead of the store: the map is reloaded by the next job, queued at once.
+
+        Many new entailments (a busy map's job covers seconds of frames: 50 robots' gave 14k-176k statements) are
+        bulk-loaded here, in the reasoner's thread, beside the writer's queue: in the job's write they held every
+        robot's commit behind them for up to 1.2 s. They are about subjects that lost nothing (`_write_delta`), and
+        only this thread writes the inferred graphs: once this reasoner's earlier writes are committed, nothing
+        queued can delete them."""
+        if out.append_count >= self.kb.writer.bulk_threshold:
+            if self._last_write is not None:
+                futures.wait([self._last_write])  # its deletes must not land after these
+            try:
+                self.kb.writer.load_aside(out.appends)
+            except Exception:
+                self._maps.pop(map_id, None)  # the mirror is ahead of the store: reload at the next job
+                self._invalidated(map_id)
+                raise
+            out.appends.clear()
         if out.is_empty:
             done: Future[T] = Future()
             done.set_result(result)

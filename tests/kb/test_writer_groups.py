@@ -198,3 +198,25 @@ def test_a_statement_deleted_then_appended_in_one_group_stays_though_the_appends
     second.result(WAIT)
     assert store.bulk_loads == 1
     assert _stored(store, "kept") and _stored(store, "f4999")
+
+
+def test_a_load_aside_goes_into_the_store_while_a_commit_is_held(held: tuple[HeldStore, Writer]) -> None:
+    # The live reasoner's big entailment loads: they must not wait behind (nor hold up) the robots' commits.
+    store, writer = held
+    store.hold()
+    first = writer.submit(_insert("a"))
+    assert store.entered.wait(WAIT)
+    writer.load_aside({GRAPH: [_line(f"n{i}") for i in range(3)]})
+    assert store.bulk_loads == 1
+    assert _stored(store, "n0") and _stored(store, "n2") and not _stored(store, "a")
+    store.released.set()
+    first.result(WAIT)
+    assert _stored(store, "a")
+
+
+def test_a_load_aside_is_refused_once_the_writer_is_closed(held: tuple[HeldStore, Writer]) -> None:
+    store, writer = held
+    writer.close()
+    with pytest.raises(StoreUnavailable):
+        writer.load_aside({GRAPH: [_line("late")]})
+    assert not _stored(store, "late")

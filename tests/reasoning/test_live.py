@@ -91,10 +91,12 @@ def test_the_incrementally_kept_graph_equals_a_full_rebuild(service: Service, li
 
 
 def test_a_large_batch_whose_entailments_are_bulk_loaded_equals_a_full_rebuild(service: Service, live: LiveReasoning) -> None:
-    # 600 detections entail thousands of statements about the new detections: the writer bulk-loads those before
-    # the transaction that moves the rooms' categories; then an object removal retracts some of them.
+    # 600 detections entail thousands of statements about the new detections: the reasoner bulk-loads those itself,
+    # beside the writer's queue, before the transaction that moves the rooms' categories; then an object removal
+    # retracts some of them.
     iris = new_map(service)
     loads: list[str] = []
+    threads: list[str] = []
     store = service.kb.store
     original = store.bulk_load
 
@@ -104,6 +106,7 @@ def test_a_large_batch_whose_entailments_are_bulk_loaded_equals_a_full_rebuild(s
 
         def bulk_load(self, data: str, **kwargs: object) -> None:
             loads.append(data)
+            threads.append(threading.current_thread().name)
             original(data, **kwargs)
 
     service.kb.writer._transactions.store = Counting()  # type: ignore[assignment]
@@ -116,7 +119,9 @@ def test_a_large_batch_whose_entailments_are_bulk_loaded_equals_a_full_rebuild(s
     parsed, rejected = parse_body(ndjson(*messages))
     service.ingestion.ingest("home", parsed, rejected=rejected).result()
     live.settled().result()
-    assert any(f"<{iris.inferred}>" in data for data in loads), "the entailments of 600 detections are bulk-loaded"
+    inferred_loads = [name for data, name in zip(loads, threads) if f"<{iris.inferred}>" in data]
+    assert inferred_loads, "the entailments of 600 detections are bulk-loaded"
+    assert all(name.startswith("vimantic-reasoning") for name in inferred_loads), inferred_loads
     assert has_type(service, iris, "bath", "ContainsConfirmedToilet")
     assert inferred(service, iris) == reason_map(service.kb, "home").output()
     service.ingestion.delete_object("home", 1).result()
