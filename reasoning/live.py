@@ -25,6 +25,7 @@ inferences follow (`settled()` waits for them).
 from __future__ import annotations
 
 import logging
+import os
 import threading
 import time
 from collections import deque
@@ -45,6 +46,7 @@ from reasoning.closure import inferred_lines, posteriors_of, tbox_ancestors
 from reasoning.consistency import ConsistencyReport
 from reasoning.evidence import read_evidence
 from reasoning.materialise import materialised_statements
+from reasoning.mirror_child import NICENESS
 from reasoning.mirror_process import MirrorProcess
 from reasoning.mirrors import GraphChanges, Mirrors, MirrorsLost
 from reasoning.model import THRESHOLD
@@ -125,7 +127,7 @@ class LiveReasoning:
         """How long each reasoning job took (compute only, before its commit)."""
         self.fresh_seconds: deque[float] = deque(maxlen=1000)
         """For each reasoning job, from the commit it follows (the first, for a burst) to its own commit."""
-        self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vimantic-reasoning")
+        self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vimantic-reasoning", initializer=_lower_priority)
         """Runs the reasoning jobs, one at a time, in the order they were queued."""
         self._unsubscribe = ingestion.changes.subscribe(self._heard)
         ingestion.invalidation_listeners.append(self._invalidated)
@@ -412,6 +414,15 @@ class LiveReasoning:
         gone, new = state.materialised - now, now - state.materialised
         state.materialised = now
         return gone, new
+
+
+def _lower_priority() -> None:
+    """The reasoner's thread at the niceness of the reasoner's child (Linux nice is per thread), and so the threads
+    of its bulk loads, which inherit it: under load the robots' writes get the cores first."""
+    try:
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), NICENESS)
+    except (AttributeError, OSError):  # not Linux, or not allowed: the default priority
+        pass
 
 
 def _write_delta(changes: ChangeSet, graph: str, added: set[Triple3], removed: set[Triple3]) -> None:
