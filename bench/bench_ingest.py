@@ -6,7 +6,8 @@
   store in as many transactions as there were requests — the limit for transactional writes of those triples
   (building the quads is not timed). `bulk_extend` of the same quads is shown too.
 - find-object: p50/p99 of `POST /tasks/find-object` on the resulting map (100k detections in the full run), once
-  live reasoning has caught up, and of the query alone in-process.
+  live reasoning has caught up and the server has compacted the store after the import (`kb.compaction`), and of
+  the query alone in-process.
 """
 
 from __future__ import annotations
@@ -48,8 +49,8 @@ def run(quick: bool) -> list[Result]:
                 client.post("/maps/bench/ingest", content=body, headers={"Content-Type": "application/x-ndjson"}).raise_for_status()
             ingest_seconds = time.perf_counter() - started
             # The finder is measured on the map as ingested, once live reasoning has caught up with the last batches
-            # (after 100k detections it works for about 10 s more); finder latency under ingest is the overload
-            # benchmark's.
+            # (after 100k detections it works for about 10 s more) and the server has compacted the store after
+            # them; finder latency under ingest is the overload benchmark's.
             settle_seconds = server.wait_reasoned()
             latencies = _finder_latencies(client, 300 if quick else 1000)
         quads = _map_quads(data)
@@ -64,7 +65,7 @@ def run(quick: bool) -> list[Result]:
     results.append(Result("ingest", "same, against bulk_extend", rate, "det/s", peer="pyoxigraph bulk_extend", peer_value=detections / bulk_seconds))
     results.append(
         Result("find-object", f"HTTP p50 ({detections:,}-detection map)", _percentile(latencies, 0.5) * 1000, "ms", higher_is_better=False,
-               note=f"measured once live reasoning had caught up, {settle_seconds:.0f} s after the last batch")
+               note=f"measured once live reasoning had caught up and the store was compacted, {settle_seconds:.0f} s after the last batch")
     )
     results.append(Result("find-object", "HTTP p99", _percentile(latencies, 0.99) * 1000, "ms", higher_is_better=False, target="≤ 10 ms"))
     results.append(Result("find-object", "query in-process p50", _percentile(query_latencies, 0.5) * 1000, "ms", higher_is_better=False))

@@ -47,10 +47,12 @@ class ServerProcess:
 
     def wait_reasoned(self, *, timeout: float = 300.0) -> float:
         """Wait until live reasoning has caught up with every committed change (`/healthz` says no reasoning job is
-        pending), so that what follows is measured on a server at rest; returns the seconds waited."""
+        pending) and the store's compaction after the bulk loads is done, so that what follows is measured on a
+        server at rest; returns the seconds waited."""
         started = time.monotonic()
         while time.monotonic() - started < timeout:
-            if httpx.get(self.url + "/healthz", timeout=10).json().get("reasoning_pending", 0) == 0:
+            health = httpx.get(self.url + "/healthz", timeout=10).json()
+            if health.get("reasoning_pending", 0) == 0 and health.get("compaction", "idle") == "idle":
                 break
             time.sleep(0.25)
         return time.monotonic() - started

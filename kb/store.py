@@ -27,6 +27,7 @@ from pyoxigraph import (
 )
 
 from kb import vocabulary
+from kb.compaction import QuietCompaction
 from kb.errors import QuerySyntaxError, StoreUnavailable
 from kb.queryfiles import load_query
 from kb.vocabulary import ONTOLOGY_IRI, SUBCLASSES_IRI, VM
@@ -54,6 +55,8 @@ class KnowledgeBase:
         self.remote_url = remote_url
         """The query endpoint of a remote store (`KnowledgeBase.remote`), None for an embedded one."""
         self.writer = Writer(store)
+        self.compaction = None if path is None else QuietCompaction(store, lambda: self.writer.bulk_loaded, lambda: self.writer.commits)
+        """Compacts an on-disk store once writes pause after large bulk loads (`kb.compaction`)."""
         self._closed = False
 
     @classmethod
@@ -155,6 +158,8 @@ class KnowledgeBase:
         if self._closed:
             return
         self._closed = True
+        if self.compaction is not None:
+            self.compaction.close()
         self.writer.close()
         if self.path is not None:
             self.store.flush()

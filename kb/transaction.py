@@ -20,6 +20,8 @@ class Transactions:
 
     def __init__(self, store: Store) -> None:
         self.store = store
+        self.loaded = 0
+        """Statements bulk-loaded so far (read by `kb.compaction` from another thread)."""
         self._written: dict[tuple[str, str], frozenset[str]] = {}
         """The statements each replaced subject was last given, so that the next replacement of the subject
         deletes and inserts only the difference (objects change a few values per merge)."""
@@ -89,6 +91,7 @@ class Transactions:
         nquads = [f"{line[:-1]}{iri(graph)} .\n" for graph, block in by_graph.items() for line in block]
         if nquads:
             self.store.bulk_load("".join(nquads), format=RdfFormat.N_QUADS)
+            self.loaded += len(nquads)
 
 
 def _graph_blocks(by_graph: Mapping[str, Iterable[str]]) -> str:

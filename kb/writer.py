@@ -157,6 +157,11 @@ class Writer:
         """Appended statements at or above which the bulk loader is worth its fixed cost (see the class)."""
         return self._bulk_threshold
 
+    @property
+    def bulk_loaded(self) -> int:
+        """Statements bulk-loaded so far (by commits' bulk path and `load_aside`)."""
+        return self._transactions.loaded
+
     def load_aside(self, by_graph: Mapping[str, Iterable[str]]) -> None:
         """Bulk-load statements now, in the caller's thread, beside the queue: the groups go on committing
         meanwhile instead of waiting behind the load (a large one takes a second or more).

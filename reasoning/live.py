@@ -46,8 +46,7 @@ from reasoning.closure import inferred_lines, posteriors_of, tbox_ancestors
 from reasoning.consistency import ConsistencyReport
 from reasoning.evidence import read_evidence
 from reasoning.materialise import materialised_statements
-from reasoning.mirror_child import NICENESS
-from reasoning.mirror_process import MirrorProcess
+from reasoning.mirror_process import NICENESS, MirrorProcess
 from reasoning.mirrors import GraphChanges, Mirrors, MirrorsLost
 from reasoning.model import THRESHOLD
 from reasoning.priors import Priors, load_priors

@@ -13,13 +13,8 @@ from typing import Any
 
 from kb import child_process
 from kb.heap import HeapFreezer
+from reasoning.mirror_process import NICENESS
 from reasoning.mirrors import Mirrors
-
-NICENESS = 5
-"""The child's scheduling priority below the service's (what `os.nice` adds). On a small machine the child takes the
-CPU that acknowledging writes leaves: four interleaved pairs of 60k-detection HTTP ingest runs gave 4,970-5,592 det/s
-niced vs 4,656-5,386 det/s not."""
-
 
 def _child_main(conn: Connection) -> None:
     """(schema, background) first, then (method, args) in, ("ok", result) or ("error", exception) out."""

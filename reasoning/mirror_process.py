@@ -24,6 +24,10 @@ from reasoning.terms import Triple3
 
 log = logging.getLogger(__name__)
 
+NICENESS = 5
+"""The child's scheduling priority below the service's (what `os.nice` adds), and the reasoner's thread's. On a small
+machine the child takes the CPU that acknowledging writes leaves: four interleaved pairs of 60k-detection HTTP ingest
+runs gave 4,970-5,592 det/s niced vs 4,656-5,386 det/s not."""
 STOP_SECONDS = 5.0
 """How long `close` waits for the child to exit before killing it."""
 

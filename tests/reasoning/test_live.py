@@ -225,7 +225,7 @@ def test_the_reasoners_thread_runs_below_ingestion(live: LiveReasoning) -> None:
     # Linux nice is per thread; its bulk loads' threads inherit it, so under load the robots' writes come first.
     import os
 
-    from reasoning.mirror_child import NICENESS
+    from reasoning.mirror_process import NICENESS
 
     niceness = live._worker.submit(lambda: os.getpriority(os.PRIO_PROCESS, threading.get_native_id())).result()
     assert niceness == NICENESS

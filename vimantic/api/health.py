@@ -28,4 +28,5 @@ def healthz(service: Service = Depends(get_service)) -> HealthOut:
         maps=len(service.maps()),
         version=__version__,
         reasoning_pending=0 if service.reasoning is None else service.reasoning.pending,
+        compaction="idle" if kb.compaction is None else kb.compaction.state,
     )

@@ -319,6 +319,10 @@ class HealthOut(BaseModel):
         0, description="Reasoning jobs queued or running whose inferred-graph writes are not committed yet (0: every map's "
         "inferred graph follows every committed change)."
     )
+    compaction: str = Field(
+        "idle", description="The on-disk store's compaction after large bulk loads: 'due' (it starts once writes pause "
+        "for 2 s), 'running' (reads are slower meanwhile), or 'idle'."
+    )
 
 
 class DetectionOut(BaseModel):

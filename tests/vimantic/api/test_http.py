@@ -22,7 +22,7 @@ def test_healthz_reports_an_on_disk_store(server: RunningServer) -> None:
     with server.client() as c:
         body = c.get("/healthz").json()
     assert body["status"] == "ok" and body["store"] == "disk" and body["maps"] == 0
-    assert body["reasoning_pending"] == 0
+    assert body["reasoning_pending"] == 0 and body["compaction"] == "idle"
 
 
 def test_maps_are_created_listed_described_replaced_and_deleted(client: httpx.Client) -> None:

@@ -166,6 +166,7 @@ def _requests(payload: str) -> list[tuple[str, str, dict[str, Any]]]:
 
 @pytest.mark.parametrize("payload", INJECTIONS)
 def test_injection_in_every_string_parameter_is_refused_or_harmless(server: RunningServer, client: httpx.Client, payload: str) -> None:
+    server.settle()  # the map's inferred graph is written by then, not while the payloads are sent
     before = map_statements(server.service.kb, "flat")
     graphs = server.service.kb.graph_names()
     for method, path, options in _requests(payload):
