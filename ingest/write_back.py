@@ -30,7 +30,15 @@ class WriteBack:
         self._unanswered: Counter[str] = Counter()
         self._last_seen: dict[str, float] = {}
         self._timers: dict[str, threading.Timer] = {}
+        self._submitting = 0
         self._closed = False
+
+    @property
+    def pending(self) -> bool:
+        """Whether a flush job is due and not yet submitted (once False, a writer job submitted after it commits
+        after every flush so far)."""
+        with self._lock:
+            return bool(self._timers) or self._submitting > 0
 
     def submitted(self, map_id: str) -> None:
         """An ingest batch of the map was submitted."""
@@ -81,4 +89,9 @@ class WriteBack:
                 self._arm(map_id, max(self._interval - quiet, 0.01) if not self._unanswered[map_id] else self._interval)
                 return
             del self._timers[map_id]
-        self._flush(map_id)
+            self._submitting += 1
+        try:
+            self._flush(map_id)
+        finally:
+            with self._lock:
+                self._submitting -= 1

@@ -124,8 +124,10 @@ def test_under_load_objects_are_coalesced_then_written_whole_once_the_map_is_qui
         reports = [f.result(WAIT) for f in _at_once(service, texts)]
         assert all(r.accepted == 1 for r in reports)
         assert coalesced.seen > 0, "no object write was coalesced"
+        assert service.ingestion.write_back.pending, "objects lag, and no flush is due"
         assert not link_count_problems(read_map(service.kb.store, MAP))  # counts are current at every commit
         assert caught_up.event.wait(WAIT), "the objects that lagged were never written whole"
+        assert not service.ingestion.write_back.pending
         assert not _behind(service.kb)
         assert map_statements(service.kb, MAP) == expected
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+import time
 from collections.abc import Iterator
 
 import pytest
@@ -151,6 +152,11 @@ def test_a_burst_of_batches_is_reasoned_in_fewer_jobs(service: Service, live: Li
         futures.append(service.ingestion.ingest("home", parsed, rejected=rejected))
     for future in futures:
         future.result()
+    # Queued batches are coalesced: their objects' values follow in a flush job 0.5 s after the last answer, which
+    # the rebuild below would read. Its reasoning is what `settled` must wait for.
+    deadline = time.monotonic() + 30
+    while service.ingestion.write_back.pending and time.monotonic() < deadline:
+        time.sleep(0.02)
     live.settled().result()
     assert len(live.job_seconds) - before < 40
     assert inferred(service, iris) == reason_map(service.kb, "home").output()
