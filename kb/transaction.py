@@ -2,11 +2,13 @@
 
 Replaced subjects (objects, robots, counters) are diffed against what this store was last given for them, so that
 an object that changes a few values writes only those: the statements each replaced subject was given are kept
-per (graph, subject). Used by `kb.writer`, in its committer thread only.
+per (graph, subject). Used by `kb.writer`: `commit` in its committer thread only; `load` (the bulk loader, which
+touches none of that) also from the thread that calls `Writer.load_aside`.
 """
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterable, Mapping
 
 from pyoxigraph import RdfFormat, Store
@@ -22,6 +24,7 @@ class Transactions:
         self.store = store
         self.loaded = 0
         """Statements bulk-loaded so far (read by `kb.compaction` from another thread)."""
+        self._loaded_lock = threading.Lock()  # the committer and the reasoner's `load_aside` both load
         self._written: dict[tuple[str, str], frozenset[str]] = {}
         """The statements each replaced subject was last given, so that the next replacement of the subject
         deletes and inserts only the difference (objects change a few values per merge)."""
@@ -91,7 +94,8 @@ class Transactions:
         nquads = [f"{line[:-1]}{iri(graph)} .\n" for graph, block in by_graph.items() for line in block]
         if nquads:
             self.store.bulk_load("".join(nquads), format=RdfFormat.N_QUADS)
-            self.loaded += len(nquads)
+            with self._loaded_lock:
+                self.loaded += len(nquads)
 
 
 def _graph_blocks(by_graph: Mapping[str, Iterable[str]]) -> str:
