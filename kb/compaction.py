@@ -62,7 +62,7 @@ class QuietCompaction:
         """'running', 'due' (enough was bulk-loaded: it starts once writes pause), or 'idle'."""
         if self._running:
             return "running"
-        return "due" if self._loaded() - self._compacted_at >= self.after else "idle"
+        return "due" if self._due(self._loaded()) else "idle"
 
     def close(self) -> None:
         """Stop checking; a compaction under way is waited for (the store must outlive it)."""
@@ -77,9 +77,11 @@ class QuietCompaction:
             if now != seen:
                 seen, since = now, time.monotonic()
                 continue
-            if now[0] - self._compacted_at < self.after or time.monotonic() - since < self.quiet:
-                continue
-            self._compact(now[0])
+            if self._due(now[0]) and time.monotonic() - since >= self.quiet:
+                self._compact(now[0])
+
+    def _due(self, loaded: int) -> bool:
+        return loaded - self._compacted_at >= self.after
 
     def _compact(self, loaded: int) -> None:
         self._running = True

@@ -16,6 +16,7 @@ from kb.heap import HeapFreezer
 from reasoning.mirror_process import NICENESS
 from reasoning.mirrors import Mirrors
 
+
 def _child_main(conn: Connection) -> None:
     """(schema, background) first, then (method, args) in, ("ok", result) or ("error", exception) out."""
     os.nice(NICENESS)

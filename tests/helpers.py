@@ -1,8 +1,11 @@
-"""Small builders shared by tests: layouts and v1 messages."""
+"""Small builders shared by tests: layouts and v1 messages; and waiting for state no event announces."""
 
 from __future__ import annotations
 
 import json
+import threading
+import time
+from collections.abc import Callable
 from typing import Any
 
 from pyoxigraph import NamedNode
@@ -18,6 +21,18 @@ TWO_ROOMS: dict[str, Any] = {
     ],
     "doors": [{"rooms": ["kitchen1", "corridor1"], "at": [4, 1.5]}],
 }
+
+
+def eventually(check: Callable[[], bool], timeout: float = 15.0) -> bool:
+    """For state no event announces (a disconnect seen by the server, a background thread's work): look again
+    until it holds, or `timeout` seconds pass; whether it held."""
+    deadline = time.monotonic() + timeout
+    pause = threading.Event()
+    while time.monotonic() < deadline:
+        if check():
+            return True
+        pause.wait(0.02)
+    return check()
 
 
 def layout(data: dict[str, Any] | None = None) -> LayoutIn:

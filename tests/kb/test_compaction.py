@@ -11,6 +11,7 @@ from pyoxigraph import NamedNode
 from kb import KnowledgeBase
 from kb import ntriples as nt
 from kb.compaction import QuietCompaction
+from tests.helpers import eventually
 
 GRAPH = "https://example.org/g"
 
@@ -28,15 +29,6 @@ class CountingStore:
         self.optimized += 1
 
 
-def _wait_for(condition, seconds: float = 10.0) -> bool:  # type: ignore[no-untyped-def]
-    deadline = time.monotonic() + seconds
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.01)
-    return False
-
-
 def test_a_compaction_waits_for_enough_bulk_loads_and_then_for_writes_to_pause() -> None:
     store, loaded, commits = CountingStore(), [0], [0]
     compaction = QuietCompaction(store, lambda: loaded[0], lambda: commits[0], after=1000, quiet=0.2, poll=0.01)  # type: ignore[arg-type]
@@ -50,7 +42,7 @@ def test_a_compaction_waits_for_enough_bulk_loads_and_then_for_writes_to_pause()
             commits[0] += 1
             time.sleep(0.02)
         assert store.optimized == 0
-        assert _wait_for(lambda: store.optimized == 1)  # then the pause
+        assert eventually(lambda: store.optimized == 1)  # then the pause
         assert compaction.state == "idle" and compaction.compactions == 1
         time.sleep(0.4)
         assert store.optimized == 1  # nothing new loaded: once
@@ -82,7 +74,7 @@ def test_an_on_disk_store_is_compacted_after_a_large_load_aside(tmp_path: Path) 
         lines = [nt.triple(nt.iri(f"https://example.org/s{i}"), nt.iri("https://example.org/p"), nt.integer(i)) for i in range(600)]
         kb.writer.load_aside({GRAPH: lines})
         assert kb.writer.bulk_loaded == 600
-        assert _wait_for(lambda: kb.compaction.compactions == 1)  # type: ignore[union-attr]
+        assert eventually(lambda: kb.compaction.compactions == 1)  # type: ignore[union-attr]
         assert len(list(kb.store.quads_for_pattern(None, None, None, NamedNode(GRAPH)))) == 600
     finally:
         kb.close()

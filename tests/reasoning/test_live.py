@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import threading
-import time
 from collections.abc import Iterator
 
 import pytest
@@ -15,7 +14,7 @@ from kb.changes import ChangeSet
 from kb.iris import MapIris
 from ingest.parse import parse_body
 from reasoning import LiveReasoning, reason_map
-from tests.helpers import detection, detections_message, ndjson
+from tests.helpers import detection, detections_message, eventually, ndjson
 from tests.reasoning.builders import PLACES, new_map, see
 from vimantic.service import Service
 
@@ -154,9 +153,7 @@ def test_a_burst_of_batches_is_reasoned_in_fewer_jobs(service: Service, live: Li
         future.result()
     # Queued batches are coalesced: their objects' values follow in a flush job 0.5 s after the last answer, which
     # the rebuild below would read. Its reasoning is what `settled` must wait for.
-    deadline = time.monotonic() + 30
-    while service.ingestion.write_back.pending and time.monotonic() < deadline:
-        time.sleep(0.02)
+    eventually(lambda: not service.ingestion.write_back.pending, timeout=30)
     live.settled().result()
     assert len(live.job_seconds) - before < 40
     assert inferred(service, iris) == reason_map(service.kb, "home").output()

@@ -10,8 +10,6 @@ from __future__ import annotations
 import json
 import math
 import queue
-import threading
-import time
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -22,7 +20,7 @@ from websockets.exceptions import ConnectionClosed, InvalidStatus
 from websockets.sync.client import ClientConnection, connect
 
 from tests.conftest import RunningServer, start_server
-from tests.helpers import TWO_ROOMS, layout, map_statements
+from tests.helpers import TWO_ROOMS, eventually, layout, map_statements
 from tests.rosbridge_builders import detection_array, insert_room_scores, tf_message
 from vimantic.config import Settings
 from vimantic.rosbridge.semantic import read_snapshot
@@ -69,17 +67,6 @@ def subscribe(ros: roslibpy.Ros, name: str, msg_type: str) -> queue.Queue[dict[s
 def sparql(client: httpx.Client, query: str) -> list[dict[str, str]]:
     body = client.get("/sparql", params={"query": query}).json()
     return [{k: b["value"] for k, b in row.items()} for row in body["results"]["bindings"]]
-
-
-def eventually(check: Callable[[], bool], timeout: float = TIMEOUT) -> bool:
-    """For server state no event announces (a disconnect seen by the server): look again until it holds."""
-    deadline = time.monotonic() + timeout
-    pause = threading.Event()
-    while time.monotonic() < deadline:
-        if check():
-            return True
-        pause.wait(0.02)
-    return check()
 
 
 def test_roslibpy_publishes_detections_and_tf_and_the_objects_appear(client: httpx.Client, ros: RosFactory) -> None:
