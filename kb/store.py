@@ -30,6 +30,7 @@ from kb import vocabulary
 from kb.compaction import QuietCompaction
 from kb.errors import QuerySyntaxError, StoreUnavailable
 from kb.queryfiles import load_query
+from kb.revisions import Revisions
 from kb.vocabulary import ONTOLOGY_IRI, SUBCLASSES_IRI, VM
 from kb.writer import Writer
 from ontologies import TBOX_FILES, ontology_file
@@ -54,7 +55,10 @@ class KnowledgeBase:
         self.path = path
         self.remote_url = remote_url
         """The query endpoint of a remote store (`KnowledgeBase.remote`), None for an embedded one."""
-        self.writer = Writer(store)
+        self.revisions = Revisions() if remote_url is None else None
+        """The writer's change clock (`kb.revisions`), for readers that keep what they read; None for a remote store,
+        which others may write."""
+        self.writer = Writer(store, revisions=self.revisions)
         self.compaction = None if path is None else QuietCompaction(store, lambda: self.writer.bulk_loaded, lambda: self.writer.commits)
         """Compacts an on-disk store once writes pause after large bulk loads (`kb.compaction`)."""
         self._closed = False

@@ -9,19 +9,22 @@ touches none of that) also from the thread that calls `Writer.load_aside`.
 from __future__ import annotations
 
 import threading
-from collections.abc import Iterable, Mapping
+from collections.abc import Collection, Iterable, Mapping
 
 from pyoxigraph import RdfFormat, Store
 
 from kb.changes import ChangeSet
 from kb.ntriples import iri
+from kb.revisions import Revisions
 
 
 class Transactions:
     """Commits change sets to `store`, remembering what each replaced subject was given."""
 
-    def __init__(self, store: Store) -> None:
+    def __init__(self, store: Store, revisions: Revisions | None = None) -> None:
         self.store = store
+        self.revisions = revisions
+        """Told of every commit and load once it has reached the store (`kb.revisions`), when given."""
         self.loaded = 0
         """Statements bulk-loaded so far (read by `kb.compaction` from another thread)."""
         self._loaded_lock = threading.Lock()  # the committer and the reasoner's `load_aside` both load
@@ -38,6 +41,13 @@ class Transactions:
         """
         if changes.is_empty:
             return
+        try:
+            self._commit(changes, bulk)
+        finally:
+            if self.revisions is not None:
+                self.revisions.record(changes, appends=not bulk)  # after the store has it (or failed part way): see kb.revisions
+
+    def _commit(self, changes: ChangeSet, bulk: bool) -> None:
         inserts: dict[str, list[str]] = {graph: list(lines) for graph, lines in changes.inserts.items()}
         deletes: dict[str, list[str]] = {graph: list(lines) for graph, lines in changes.deletes.items()}
         if bulk and changes.append_count:
@@ -89,13 +99,18 @@ class Transactions:
             else:
                 self._written.pop(key, None)
 
-    def load(self, by_graph: Mapping[str, Iterable[str]]) -> None:
+    def load(self, by_graph: Mapping[str, Collection[str]]) -> None:
         """Add statements with the bulk loader (not a transaction: see docs/durability.md, "The bulk loader")."""
         nquads = [f"{line[:-1]}{iri(graph)} .\n" for graph, block in by_graph.items() for line in block]
-        if nquads:
+        if not nquads:
+            return
+        try:
             self.store.bulk_load("".join(nquads), format=RdfFormat.N_QUADS)
-            with self._loaded_lock:
-                self.loaded += len(nquads)
+        finally:
+            if self.revisions is not None:
+                self.revisions.record_load(by_graph)
+        with self._loaded_lock:
+            self.loaded += len(nquads)
 
 
 def _graph_blocks(by_graph: Mapping[str, Iterable[str]]) -> str:

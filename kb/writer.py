@@ -17,7 +17,7 @@ import logging
 import queue
 import threading
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from concurrent.futures import Future
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
@@ -26,6 +26,7 @@ from pyoxigraph import Store
 
 from kb.changes import ChangeSet
 from kb.errors import Conflict, QuerySyntaxError, StoreUnavailable
+from kb.revisions import Revisions
 from kb.transaction import Transactions
 
 log = logging.getLogger(__name__)
@@ -83,10 +84,19 @@ class Writer:
         bulk_threshold: appended statements of one job at or above which the group's appends go through the bulk
             loader (it writes new files, tens of milliseconds however small the load: worth it for large batches
             only, never for many small jobs that add up).
+        revisions: told of every commit and load once it is in the store (`kb.revisions`).
     """
 
-    def __init__(self, store: Store, *, max_group: int = 256, max_group_seconds: float = 0.01, bulk_threshold: int = 4000) -> None:
-        self._transactions = Transactions(store)
+    def __init__(
+        self,
+        store: Store,
+        *,
+        max_group: int = 256,
+        max_group_seconds: float = 0.01,
+        bulk_threshold: int = 4000,
+        revisions: Revisions | None = None,
+    ) -> None:
+        self._transactions = Transactions(store, revisions)
         self._queue: queue.Queue[Any] = queue.Queue()
         self._commits: queue.Queue[Any] = queue.Queue()
         self._max_group = max_group
@@ -162,7 +172,7 @@ class Writer:
         """Statements bulk-loaded so far (by commits' bulk path and `load_aside`)."""
         return self._transactions.loaded
 
-    def load_aside(self, by_graph: Mapping[str, Iterable[str]]) -> None:
+    def load_aside(self, by_graph: Mapping[str, Collection[str]]) -> None:
         """Bulk-load statements now, in the caller's thread, beside the queue: the groups go on committing
         meanwhile instead of waiting behind the load (a large one takes a second or more).
 

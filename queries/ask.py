@@ -96,6 +96,7 @@ def ask(
     semantic: SemanticIndex | None = None,
     lexicon: Lexicon | None = None,
     functions: Functions | None = None,
+    audit: bool = False,
 ) -> AskResult:
     """Interpret `text` and answer it on map `map_id`, from `robot` or `start`.
 
@@ -115,7 +116,7 @@ def ask(
     assert begin is not None
     options: dict[str, Any] = dict(
         robot=robot, start=start, limit=limit, min_detections=min_detections, min_score=min_score, miss_penalty=miss_penalty,
-        independence=independence, robot_radius=robot_radius, room_vocabulary=room_vocabulary,
+        independence=independence, robot_radius=robot_radius, room_vocabulary=room_vocabulary, audit=audit,
     )
     rooms_wanted = [m.term for m in meaning.with_role("room")]
     room_targets = [m for m in meaning.targets[:MAX_TARGETS] if m.kind == "room"]

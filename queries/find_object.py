@@ -28,7 +28,8 @@ from queries.evidence import DEFAULT_INDEPENDENCE, DEFAULT_MISS_PENALTY, belief,
 from queries.explain import Trace
 from queries.map_facts import read_objects, require_map, robot_state
 from queries.navigation import Navigator
-from queries.objects import ObjectView, object_view, resolve_category, shown_bindings
+from queries.kept_objects import kept_objects
+from queries.objects import ObjectView, object_view, resolve_category, shown_bindings, shown_filter
 from queries.room_categories import class_ancestors, read_room_categories
 
 XY = tuple[float, float]
@@ -91,8 +92,13 @@ def find_object(
     independence: float = DEFAULT_INDEPENDENCE,
     robot_radius: float | None = None,
     room_vocabulary: Vocabulary | None = None,
+    audit: bool = False,
 ) -> FindResult:
     """The objects of `category`, cheapest to reach first from `start` or `robot`; likely places when there is none.
+
+    The objects' properties come from what earlier questions read while the writer has not changed them
+    (`queries.kept_objects`); with `audit`, from one run of `closest_objects.rq`, so that the trace holds a query whose
+    re-run with its recorded bindings gives the same rows (what `explain` shows).
 
     Raises:
         InvalidInput: neither or both of robot and start, an unknown category, a bad limit or penalty.
@@ -113,22 +119,16 @@ def find_object(
     if not all(math.isfinite(c) for c in start):
         raise InvalidInput(f"the start point must be finite numbers, got {start}")
     start = (float(start[0]), float(start[1]))
-    navigator = Navigator.load(kb, iris, trace, robot_radius)
+    navigator = Navigator.load(kb, iris, trace, robot_radius, audit=audit)
     if room is not None and room not in navigator.rooms.rooms:
         raise NotFound(f"map {map_id!r} has no room {room!r}")
-    rows = trace.select(
-        kb,
-        "queries",
-        "closest_objects",
-        {
-            "graph": NamedNode(iris.graph),
-            "class": NamedNode(class_iri),
-            "minScore": Literal(float(min_score)),
-            **shown_bindings(min_detections),
-            "px": Literal(start[0]),
-            "py": Literal(start[1]),
-        },
-    )
+    if audit:
+        bindings = {"class": NamedNode(class_iri), "minScore": Literal(float(min_score)), **shown_bindings(min_detections)}
+        point = {"px": Literal(start[0]), "py": Literal(start[1])}
+        rows = trace.select(kb, "queries", "closest_objects", {"graph": NamedNode(iris.graph), **bindings, **point})
+    else:
+        passes = shown_filter(min_detections, min_score)
+        rows = [r for r in kept_objects(kb).rows(kb, iris, trace, class_iri) if passes(r)]
     views = [object_view(iris, vocabulary, r) for r in rows]
     if room is not None:
         views = [o for o in views if o.room == room]

@@ -230,8 +230,11 @@ def find_for(
     robot_radius: float | None = None,
     room_vocabulary: Vocabulary | None = None,
     functions: Functions | None = None,
+    audit: bool = False,
 ) -> FindForResult:
     """The objects that afford `function` (a label or alt label), ranked as `find_object` ranks; likely places when none is known.
+
+    `audit`: as in `find_object` (the trace's queries re-run to the same rows).
 
     Raises:
         InvalidInput: an unknown function, or what `find_object` refuses (neither or both of robot and start, …).
@@ -243,7 +246,7 @@ def find_for(
     return find_for_iri(
         kb, vocabulary, functions, map_id, iri, trace=trace, robot=robot, start=start, limit=limit, min_detections=min_detections,
         min_score=min_score, room=room, miss_penalty=miss_penalty, independence=independence, robot_radius=robot_radius,
-        room_vocabulary=room_vocabulary,
+        room_vocabulary=room_vocabulary, audit=audit,
     )
 
 

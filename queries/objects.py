@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -92,6 +92,16 @@ def shown_bindings(min_detections: int | None) -> dict[str, Literal]:
     if min_detections is None:
         return {"minDetections": Literal(1), "onlyShown": Literal(True)}
     return {"minDetections": Literal(int(min_detections)), "onlyShown": Literal(False)}
+
+
+def shown_filter(min_detections: int | None, min_score: float) -> Callable[[dict[str, Any]], bool]:
+    """The filter that `shown_bindings` and ?minScore make the object queries apply, over their rows in Python."""
+    least, only_shown = (1, True) if min_detections is None else (int(min_detections), False)
+
+    def passes(row: dict[str, Any]) -> bool:
+        return row["nDetections"] >= least and row["score"] >= min_score and (not only_shown or row["shown"] is True)
+
+    return passes
 
 
 def list_objects(

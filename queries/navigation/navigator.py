@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import threading
+import weakref
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -17,9 +18,10 @@ from pyoxigraph import NamedNode
 from kb import mapping
 from kb.iris import MapIris
 from kb.records import DoorRecord, LayoutRecord
+from kb.revisions import OTHER
 from kb.store import KnowledgeBase
 from queries.explain import Trace
-from queries.navigation.grid_store import GRIDS, read_grid_info
+from queries.navigation.grid_store import GRIDS, GridInfo, read_grid_info
 from queries.navigation.gridsearch import DEFAULT_REACH, PassableGrid
 from queries.navigation.rooms import XY, RoomGraph, Route, straight_route
 
@@ -63,6 +65,44 @@ class RoomGraphCache:
 
 ROOM_GRAPHS = RoomGraphCache()
 
+LAYOUT_KINDS = frozenset({"", "room", "door", "grid", OTHER})
+"""The subjects (`kb.revisions` kinds) a map's navigation is read from: the house, its rooms, doors and grid (and,
+to be safe, anything not minted under the map's IRI)."""
+
+
+@dataclass(frozen=True)
+class _KeptLayout:
+    since: int
+    layout: LayoutRecord
+    grid: GridInfo | None
+
+
+class KeptLayouts:
+    """Maps' layouts and grid descriptions as last read, by (store, graph), while `kb.revisions` says none of
+    `LAYOUT_KINDS` changed: reading them costs four queries (~0.8 ms) and a layout changes once in a map's life."""
+
+    def __init__(self) -> None:
+        self._kept: weakref.WeakKeyDictionary[KnowledgeBase, dict[str, _KeptLayout]] = weakref.WeakKeyDictionary()
+        self._lock = threading.Lock()
+
+    def read(self, kb: KnowledgeBase, iris: MapIris, trace: Trace) -> tuple[LayoutRecord, GridInfo | None]:
+        revisions = kb.revisions
+        if revisions is None:
+            return read_layout(kb, iris, trace), read_grid_info(kb, iris, trace)
+        revisions.watch(iris.graph)
+        with self._lock:
+            kept = self._kept.setdefault(kb, {}).get(iris.graph)
+        if kept is not None and not revisions.kinds_changed(iris.graph, LAYOUT_KINDS, kept.since):
+            return kept.layout, kept.grid
+        since = revisions.now()  # before reading (see kb.revisions)
+        kept = _KeptLayout(since, read_layout(kb, iris, trace), read_grid_info(kb, iris, trace))
+        with self._lock:
+            self._kept.setdefault(kb, {})[iris.graph] = kept
+        return kept.layout, kept.grid
+
+
+LAYOUTS = KeptLayouts()
+
 
 @dataclass
 class Navigator:
@@ -73,10 +113,17 @@ class Navigator:
     reach: float = DEFAULT_REACH
 
     @classmethod
-    def load(cls, kb: KnowledgeBase, iris: MapIris, trace: Trace, robot_radius: float | None = None) -> Navigator:
-        """The navigator of a stored map: its layout, and its grid inflated by `robot_radius` (default: the grid's own)."""
-        rooms = ROOM_GRAPHS.get(read_layout(kb, iris, trace))
-        info = read_grid_info(kb, iris, trace)
+    def load(cls, kb: KnowledgeBase, iris: MapIris, trace: Trace, robot_radius: float | None = None, *, audit: bool = False) -> Navigator:
+        """The navigator of a stored map: its layout, and its grid inflated by `robot_radius` (default: the grid's own).
+
+        The layout and grid description are those last read while they have not changed (`KeptLayouts`); with `audit`
+        they are read again, so that `trace` holds the queries.
+        """
+        if audit:
+            layout, info = read_layout(kb, iris, trace), read_grid_info(kb, iris, trace)
+        else:
+            layout, info = LAYOUTS.read(kb, iris, trace)
+        rooms = ROOM_GRAPHS.get(layout)
         grid = None
         if info is not None:
             grid = GRIDS.passable(kb, iris, info, info.robot_radius if robot_radius is None else robot_radius, trace)

@@ -102,7 +102,7 @@ def test_likely_rooms_follow_inferred_category_scores(service: Service) -> None:
 
 def test_the_answer_records_the_sparql_it_ran_with_bindings(house: House) -> None:
     house.place("bottle", 1.0, 1.0)
-    result = find_object(house.service.kb, house.service.objects, "wall", "bottle", start=(0.0, 0.0))
+    result = find_object(house.service.kb, house.service.objects, "wall", "bottle", start=(0.0, 0.0), audit=True)
     names = [e.name for e in result.trace.entries]
     assert "queries/closest_objects" in names and "kb/map_rooms" in names
     run = next(e for e in result.trace.entries if e.name == "queries/closest_objects")

@@ -67,6 +67,7 @@ def run_ask(service: Service, map_id: str, body: AskIn) -> AskOut:
         independence=body.independence,
         robot_radius=body.robot_radius,
         room_vocabulary=service.ingestion.room_categories,
+        audit=body.explain,
         semantic=semantic,
         lexicon=lexicon,
     )

@@ -39,6 +39,7 @@ def run_find_for(service: Service, map_id: str, body: FindForIn) -> FindForOut:
         independence=body.independence,
         robot_radius=body.robot_radius,
         room_vocabulary=service.ingestion.room_categories,
+        audit=body.explain,
     )
     return FindForOut.of(result, explain=body.explain)
 

@@ -49,6 +49,7 @@ def run_find_object(service: Service, map_id: str, body: FindObjectIn) -> FindOb
         independence=body.independence,
         robot_radius=body.robot_radius,
         room_vocabulary=service.ingestion.room_categories,
+        audit=body.explain,
     )
     return FindObjectOut.of(result, explain=body.explain)
 
