@@ -6,8 +6,10 @@
   store in as many transactions as there were requests — the limit for transactional writes of those triples
   (building the quads is not timed). `bulk_extend` of the same quads is shown too.
 - find-object: p50/p99 of `POST /tasks/find-object` on the resulting map (100k detections in the full run), once
-  live reasoning has caught up and the server has compacted the store after the import (`kb.compaction`), and of
-  the query alone in-process.
+  live reasoning has caught up and the server has compacted the store after the import (`kb.compaction`); then
+  again while one more robot streams into the map at 10 Hz (its detections merge into the objects the finder
+  reads, so the rows it keeps go stale as a live map's do); and of the query alone in-process, with the rows it
+  keeps (`queries.kept_objects`) and with every row read (`audit`: what it did before it kept them).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from __future__ import annotations
 import random
 import statistics
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -53,10 +56,12 @@ def run(quick: bool) -> list[Result]:
             # them; finder latency under ingest is the overload benchmark's.
             settle_seconds = server.wait_reasoned()
             latencies = _finder_latencies(client, 300 if quick else 1000)
+            live_latencies, live_frames = _finder_latencies_while_streaming(client, 300 if quick else 1000)
         quads = _map_quads(data)
         raw_seconds = _extend_seconds(quads, len(batches), bulk=False)
         bulk_seconds = _extend_seconds(quads, len(batches), bulk=True)
         query_latencies = _query_latencies(data, 300 if quick else 1000)
+        audit_latencies = _query_latencies(data, 300 if quick else 1000, audit=True)
     rate = detections / ingest_seconds
     results.append(
         Result("ingest", f"HTTP NDJSON → on-disk store ({detections:,} detections, {len(quads):,} statements)", rate, "det/s",
@@ -68,8 +73,14 @@ def run(quick: bool) -> list[Result]:
                note=f"measured once live reasoning had caught up and the store was compacted, {settle_seconds:.0f} s after the last batch")
     )
     results.append(Result("find-object", "HTTP p99", _percentile(latencies, 0.99) * 1000, "ms", higher_is_better=False, target="≤ 10 ms"))
-    results.append(Result("find-object", "query in-process p50", _percentile(query_latencies, 0.5) * 1000, "ms", higher_is_better=False))
-    results.append(Result("find-object", "query in-process p99", _percentile(query_latencies, 0.99) * 1000, "ms", higher_is_better=False))
+    live = f"{live_frames} frames of 5 detections committed during the {len(live_latencies)} questions"
+    results.append(Result("find-object", "HTTP p50, one robot streaming at 10 Hz", _percentile(live_latencies, 0.5) * 1000, "ms", higher_is_better=False, note=live))
+    results.append(Result("find-object", "HTTP p99, one robot streaming at 10 Hz", _percentile(live_latencies, 0.99) * 1000, "ms", higher_is_better=False))
+    for name, q in (("p50", 0.5), ("p99", 0.99)):
+        results.append(
+            Result("find-object", f"query in-process {name}", _percentile(query_latencies, q) * 1000, "ms", higher_is_better=False,
+                   peer="every row read (audit)", peer_value=_percentile(audit_latencies, q) * 1000)
+        )
     return results
 
 
@@ -84,7 +95,33 @@ def _finder_latencies(client: httpx.Client, n: int) -> list[float]:
     return times[min(20, n // 10):]  # the first calls warm caches
 
 
-def _query_latencies(data: Path, n: int) -> list[float]:
+def _finder_latencies_while_streaming(client: httpx.Client, n: int) -> tuple[list[float], int]:
+    """Finder latencies while another thread posts one robot's frames at 10 Hz (same objects: they merge)."""
+    frames = stream(2_000, robot="bench-live")
+    stop = threading.Event()
+    posted = 0
+
+    def robot() -> None:
+        nonlocal posted
+        with httpx.Client(base_url=str(client.base_url), timeout=60) as own:
+            for message in frames:
+                if stop.wait(0.1):
+                    return
+                own.post("/maps/bench/ingest", json=message).raise_for_status()
+                posted += 1
+
+    streaming = threading.Thread(target=robot, name="bench-live-robot")
+    streaming.start()
+    try:
+        time.sleep(1.0)  # the stream under way
+        latencies = _finder_latencies(client, n)
+    finally:
+        stop.set()
+        streaming.join()
+    return latencies, posted
+
+
+def _query_latencies(data: Path, n: int, *, audit: bool = False) -> list[float]:
     from vimantic.service import Service
     from queries import find_object
 
@@ -93,7 +130,7 @@ def _query_latencies(data: Path, n: int) -> list[float]:
         times = []
         for _ in range(n):
             started = time.perf_counter()
-            find_object(service.kb, service.objects, "bench", rng.choice(["bottle", "cup", "chair"]), start=(rng.uniform(0, 20), rng.uniform(0, 16)))
+            find_object(service.kb, service.objects, "bench", rng.choice(["bottle", "cup", "chair"]), start=(rng.uniform(0, 20), rng.uniform(0, 16)), audit=audit)
             times.append(time.perf_counter() - started)
     return times[20:]
 
