@@ -5,6 +5,8 @@ Against one `vimantic serve` process over an on-disk store (harness: `bench/over
 - 50 robots at 5 Hz each (250 messages/s, 3 detections each);
 - the same 50 robots while a runaway query (a cartesian cube, counted) is kept running, each stopped at a
   5 s deadline, and `/healthz` is polled every 50 ms.
+The robots send in phase (all 50 frames at the same instant, every period: the worst case, and the target's rows);
+the last two phases run again with the robots' phases spread over the period, as independent cameras' would be.
 A warm-up robot runs first (the first write to a map loads its state and its live reasoning, seconds that
 belong to no phase). Latency is from sending a message to receiving its `{"ack": seq}` (the ack comes after the commit). The
 target (issue 8): with the runaway query and 50 robots, ingest p99 ≤ 2× its unloaded value, i.e. a ratio
@@ -43,13 +45,19 @@ def run(quick: bool) -> list[Result]:
             with HealthProbe(server.url) as health, RunawayQueries(server.url, DEADLINE) as runaway:
                 loaded = asyncio.run(swarm(server.url, MAP, robots=ROBOTS, messages=messages, rate_hz=RATE_HZ, prefix="loaded"))
                 runaway.stopping.set()
+            spread = asyncio.run(swarm(server.url, MAP, robots=ROBOTS, messages=messages, rate_hz=RATE_HZ, prefix="spread", in_phase=False))
+            with RunawayQueries(server.url, DEADLINE) as runaway_spread:
+                spread_loaded = asyncio.run(swarm(server.url, MAP, robots=ROBOTS, messages=messages, rate_hz=RATE_HZ, prefix="spread-loaded", in_phase=False))
+                runaway_spread.stopping.set()
     base_p99 = percentile(unloaded.latencies, 0.99) * 1000
     crowd_p99 = percentile(crowd.latencies, 0.99) * 1000
     loaded_p99 = percentile(loaded.latencies, 0.99) * 1000
     health_ok = sum(1 for status, _ in health.answers if status == 200)
     health_times = [seconds for _, seconds in health.answers]
     stopped = [seconds for status, seconds in runaway.answers if status == 503]
-    errors = len(unloaded.errors) + len(crowd.errors) + len(loaded.errors)
+    spread_p99 = percentile(spread.latencies, 0.99) * 1000
+    spread_loaded_p99 = percentile(spread_loaded.latencies, 0.99) * 1000
+    errors = len(unloaded.errors) + len(crowd.errors) + len(loaded.errors) + len(spread.errors) + len(spread_loaded.errors)
     shape = f"{messages} msgs/robot at {RATE_HZ:g} Hz, 3 detections each"
     return [
         Result(TOPIC, "ingest ack p50, 1 robot (unloaded)", percentile(unloaded.latencies, 0.5) * 1000, "ms", higher_is_better=False, note=shape),
@@ -62,6 +70,11 @@ def run(quick: bool) -> list[Result]:
         Result(
             TOPIC, "same, against 50 robots without the query", loaded_p99, "ms", peer=f"{ROBOTS} robots p99", peer_value=crowd_p99,
             higher_is_better=False, note="what the runaway query alone costs ingestion",
+        ),
+        Result(TOPIC, f"ingest ack p99, {ROBOTS} robots, phases spread", spread_p99, "ms", peer="unloaded p99", peer_value=base_p99, higher_is_better=False),
+        Result(
+            TOPIC, f"ingest ack p99, {ROBOTS} robots, phases spread + runaway query", spread_loaded_p99, "ms", peer="unloaded p99",
+            peer_value=base_p99, higher_is_better=False, note=f"without the query: {spread_p99:.1f} ms",
         ),
         Result(
             TOPIC, "/healthz p99 during the load", percentile(health_times, 0.99) * 1000, "ms", higher_is_better=False,

@@ -77,14 +77,19 @@ async def _robot(url: str, robot: str, messages: int, period: float, headers: di
 
 
 async def swarm(base_url: str, map_id: str, *, robots: int, messages: int, rate_hz: float, token: str | None = None,
-                prefix: str = "robot") -> SwarmResult:
-    """Run `robots` robots at once, each sending `messages` messages at `rate_hz`; wait for every answer."""
+                prefix: str = "robot", in_phase: bool = True) -> SwarmResult:
+    """Run `robots` robots at once, each sending `messages` messages at `rate_hz`; wait for every answer.
+
+    `in_phase`: every robot sends at the same instants (a burst of `robots` frames each period: the worst case);
+    otherwise their first frames are spread over one period, as independent cameras' would be."""
     result = SwarmResult()
     headers = {"Authorization": f"Bearer {token}"} if token else {}
     ws_base = base_url.replace("http://", "ws://")
     start = time.perf_counter() + 0.5  # every robot connected before the first frame
+    period = 1.0 / rate_hz
     await asyncio.gather(
-        *(_robot(f"{ws_base}/maps/{map_id}/robots/{prefix}-{i}", f"{prefix}-{i}", messages, 1.0 / rate_hz, headers, result, start)
+        *(_robot(f"{ws_base}/maps/{map_id}/robots/{prefix}-{i}", f"{prefix}-{i}", messages, period, headers, result,
+                 start if in_phase else start + i * period / robots)
           for i in range(robots))
     )
     return result

@@ -142,3 +142,51 @@ def test_the_snapshot_directory_is_beside_the_store(kb: KnowledgeBase, tmp_path:
         assert engine.snapshots is not None and engine.snapshots.root == tmp_path / "store.snapshots"
     finally:
         engine.close()
+
+
+def _policy_of_worker_threads(engine: QueryEngine) -> set[int]:
+    import os
+
+    assert engine.pool is not None
+    policies = set()
+    for worker in engine.pool._idle:  # the workers waiting for a query
+        for tid in os.listdir(f"/proc/{worker.process.pid}/task"):
+            policies.add(os.sched_getscheduler(int(tid)))
+    return policies
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "SCHED_IDLE"), reason="SCHED_IDLE is Linux's")
+def test_a_long_query_drops_to_idle_cpu_and_its_worker_is_replaced_a_short_one_keeps_its_worker(kb: KnowledgeBase) -> None:
+    import os
+    import time
+
+    _fill(kb, 3_000)
+    engine = QueryEngine(kb, workers=1, demote_after=0.05)
+    try:
+        assert _count(engine, f"SELECT (COUNT(*) AS ?n) WHERE {{ GRAPH <{GRAPH}> {{ ?s ?p ?o }} }}") == 3_000
+        assert engine.pool is not None and engine.pool.retired == 0  # quicker than the demotion: the worker stays
+        first = engine.pool._idle[0].process.pid
+        assert _policy_of_worker_threads(engine) == {os.SCHED_OTHER}
+        # A cartesian count of 3,000 × 3,000 rows takes longer than 0.05 s: demoted, it still finishes and answers.
+        counted: list[int] = []
+        long_query = f"SELECT (COUNT(*) AS ?n) WHERE {{ GRAPH <{GRAPH}> {{ ?a ?b ?c . ?d ?e ?f }} }}"
+        running = threading.Thread(target=lambda: counted.append(_count(engine, long_query)))
+        running.start()
+        seen: set[int] = set()
+        while running.is_alive():
+            try:
+                seen.add(os.sched_getscheduler(first))  # the worker's main thread, which evaluates
+            except OSError:
+                break  # it has answered and exited
+            time.sleep(0.01)
+        running.join()
+        assert counted == [9_000_000] and os.SCHED_IDLE in seen
+        assert engine.pool.retired == 1
+        deadline = time.monotonic() + 30
+        while not engine.pool._idle and time.monotonic() < deadline:
+            time.sleep(0.05)  # the replacement starts in the background
+        assert engine.pool._idle and engine.pool._idle[0].process.pid != first
+        assert _policy_of_worker_threads(engine) == {os.SCHED_OTHER}  # the new worker runs at the normal policy
+        assert _count(engine, f"SELECT (COUNT(*) AS ?n) WHERE {{ GRAPH <{GRAPH}> {{ ?s ?p ?o }} }}") == 3_000
+    finally:
+        engine.close()
