@@ -87,6 +87,7 @@ def test_the_app_has_the_write_routes_this_test_knows_of(service: Service) -> No
 
 
 def test_every_write_route_refuses_a_missing_and_a_wrong_token(server: RunningServer, client: httpx.Client) -> None:
+    server.settle()  # the new map's inferred graph is written first, or it would land during the requests
     before = client.get("/sparql", params={"query": "SELECT (COUNT(*) AS ?n) WHERE { GRAPH ?g { ?s ?p ?o } }"}).json()
     failures = []
     for method, path in _write_routes(server.service):
