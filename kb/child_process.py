@@ -28,9 +28,8 @@ def spawn(module: str, *args: str) -> tuple[subprocess.Popen[bytes], Connection]
     return process, Connection(parent.detach())
 
 
-def serve(conn: Connection, answer: Callable[[Any], Any], until: Callable[[Any], bool] | None = None) -> None:
-    """The child's loop: each message in, `answer(message)` out, until `None`, the parent's socket closes, or
-    `until(reply)` says the reply just sent was the last.
+def serve(conn: Connection, answer: Callable[[Any], Any]) -> None:
+    """The child's loop: each message in, `answer(message)` out, until `None` or the parent's socket closes.
 
     Ctrl-C in a terminal reaches the whole process group: the child ignores it, and the parent, which shuts down
     gracefully, decides when it ends."""
@@ -46,8 +45,6 @@ def serve(conn: Connection, answer: Callable[[Any], Any], until: Callable[[Any],
         try:
             conn.send(reply)
         except (OSError, ValueError):
-            return
-        if until is not None and until(reply):
             return
 
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import time
 
 from kb.evaluation import QueryAnswer, QueryRequest, evaluate
-from kb.query_workers import DEMOTE_AFTER, WorkerPool
+from kb.query_workers import WorkerPool
 from kb.snapshots import Snapshots
 from kb.sparql_text import refuse_forbidden
 from kb.store import KnowledgeBase
@@ -28,20 +28,19 @@ class QueryEngine:
         kb: the open knowledge base.
         workers: worker processes for an on-disk store (queries that may run at once).
         memory_limit_mb: each worker's address-space limit.
-        demote_after: seconds a query runs before it gets only idle CPU (`kb.query_workers.DEMOTE_AFTER`).
 
     >>> engine = QueryEngine(KnowledgeBase.open(None))
     >>> engine.run(QueryRequest("ASK { ?s ?p ?o }")).body
     b'{"head": {}, "boolean": true}'
     """
 
-    def __init__(self, kb: KnowledgeBase, *, workers: int = 2, memory_limit_mb: int = 4096, demote_after: float = DEMOTE_AFTER) -> None:
+    def __init__(self, kb: KnowledgeBase, *, workers: int = 2, memory_limit_mb: int = 4096) -> None:
         self.kb = kb
         self.snapshots: Snapshots | None = None
         self.pool: WorkerPool | None = None
         if kb.remote_url is None and kb.path is not None:
             self.snapshots = Snapshots(kb.store, kb.path, lambda: kb.writer.commits)
-            self.pool = WorkerPool(self.snapshots, size=workers, memory_limit_mb=memory_limit_mb, demote_after=demote_after)
+            self.pool = WorkerPool(self.snapshots, size=workers, memory_limit_mb=memory_limit_mb)
 
     @property
     def mode(self) -> str:

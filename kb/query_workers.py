@@ -15,7 +15,6 @@ dies of it instead of taking the machine's memory; the caller reports it as stop
 from __future__ import annotations
 
 import logging
-import subprocess
 import sys
 import threading
 import time
@@ -33,17 +32,8 @@ log = logging.getLogger(__name__)
 GRACE = 0.25
 """Seconds past a deadline that a worker may take to report its own timeout before it is killed."""
 
-DEMOTE_AFTER = 1.0
-"""Seconds a query runs at the workers' niceness (10) before it drops to SCHED_IDLE, where it gets a core only when
-nothing else wants it. Niceness alone left a runaway query a share of the CPU that ingestion needed on a 2-core
-machine. 50 robots at 5 Hz (phases spread), ack p99 without / with a runaway query, single runs of each: 39 / 78 ms at
-niceness 10; 24–30 / 44–56 ms at 19; 28–33 / 31–41 ms in SCHED_IDLE from the start; 23 / 42 and 37 / 88 ms with this
-demotion (the second in `make bench`'s overload, where each stopped query's worker is also replaced). Queries shorter
-than this never notice. An unprivileged thread cannot leave SCHED_IDLE, so a worker whose query was demoted retires
-after answering and is replaced."""
 
-
-def _worker_main(conn: Connection, memory_limit: int | None, demote_after: float = DEMOTE_AFTER) -> None:
+def _worker_main(conn: Connection, memory_limit: int | None) -> None:
     """The loop of a worker process: (snapshot path, request) in, ("ok", answer) or ("error", kind, text) out."""
     import os
     import resource
@@ -58,14 +48,6 @@ def _worker_main(conn: Connection, memory_limit: int | None, demote_after: float
     opened: str | None = None
 
     def answer(message: tuple[str, QueryRequest]) -> tuple[Any, ...]:
-        demotion = Demotion(demote_after)
-        try:
-            reply = evaluated(message)
-        finally:
-            demoted = demotion.end()
-        return ("retire", reply) if demoted else reply
-
-    def evaluated(message: tuple[str, QueryRequest]) -> tuple[Any, ...]:
         nonlocal store, opened
         path, request = message
         try:
@@ -81,39 +63,7 @@ def _worker_main(conn: Connection, memory_limit: int | None, demote_after: float
         except Exception as error:  # noqa: BLE001 - reported to the parent, which logs it
             return ("error", "internal", repr(error))
 
-    child_process.serve(conn, answer, until=lambda reply: reply[0] == "retire")
-
-
-class Demotion:
-    """Drops the calling thread to SCHED_IDLE once it has run `after` seconds, unless `end` comes first."""
-
-    def __init__(self, after: float) -> None:
-        self._thread_id = threading.get_native_id()
-        self._lock = threading.Lock()
-        self._ended = False
-        self.demoted = False
-        self._timer = threading.Timer(after, self._demote)
-        self._timer.daemon = True
-        self._timer.start()
-
-    def _demote(self) -> None:
-        import os
-
-        with self._lock:
-            if self._ended:
-                return
-            try:
-                os.sched_setscheduler(self._thread_id, os.SCHED_IDLE, os.sched_param(0))
-            except OSError:
-                return  # not Linux, or refused: the query goes on at the worker's niceness
-            self.demoted = True
-
-    def end(self) -> bool:
-        """Stop the timer; whether the thread was demoted (it stays so)."""
-        with self._lock:
-            self._ended = True
-        self._timer.cancel()
-        return self.demoted
+    child_process.serve(conn, answer)
 
 
 @dataclass(eq=False)
@@ -130,12 +80,10 @@ class WorkerPool:
         snapshots: where the workers' read-only views come from.
         size: how many queries may run at once; more wait for a free worker (within their deadline).
         memory_limit_mb: each worker's address-space limit; 0 for none.
-        demote_after: seconds a query runs before its worker's thread drops to SCHED_IDLE (`DEMOTE_AFTER`).
     """
 
-    def __init__(self, snapshots: Snapshots, *, size: int = 2, memory_limit_mb: int = 4096, demote_after: float = DEMOTE_AFTER) -> None:
+    def __init__(self, snapshots: Snapshots, *, size: int = 2, memory_limit_mb: int = 4096) -> None:
         self._snapshots = snapshots
-        self._demote_after = demote_after
         self._size = max(1, size)
         self._memory_limit = memory_limit_mb * 1024 * 1024 if memory_limit_mb else None
         self._cond = threading.Condition()
@@ -144,8 +92,6 @@ class WorkerPool:
         self._closed = False
         self.killed = 0
         """Workers killed at a deadline or found dead (for tests and the bench)."""
-        self.retired = 0
-        """Workers that stopped after a query long enough to be demoted (`DEMOTE_AFTER`), each replaced."""
 
     def run(self, request: QueryRequest) -> QueryAnswer:
         """Evaluate `request` in a worker; blocks until the answer or the deadline.
@@ -167,7 +113,7 @@ class WorkerPool:
             self._snapshots.release(snapshot)  # the worker holds it already
         else:
             previous, worker.snapshot = worker.snapshot, snapshot
-        healthy = retiring = False
+        healthy = False
         try:
             try:
                 worker.conn.send((str(snapshot.path), request))
@@ -180,15 +126,9 @@ class WorkerPool:
             except (EOFError, OSError) as error:
                 limit = f" of {self._memory_limit // (1024 * 1024)} MiB" if self._memory_limit else ""
                 raise QueryStopped(f"the query was stopped: its worker ran out of memory (the limit{limit}) or died") from error
-            if reply[0] == "retire":
-                retiring, reply = True, reply[1]
-            else:
-                healthy = True
+            healthy = True
         finally:
-            if retiring:
-                self._retire(worker)
-            else:
-                self._give_back(worker, healthy)
+            self._give_back(worker, healthy)
             if previous is not None:
                 # The worker has closed it to open `snapshot` (or the worker is gone).
                 self._snapshots.release(previous)
@@ -226,7 +166,7 @@ class WorkerPool:
             raise
 
     def _spawn(self) -> _Worker:
-        process, conn = child_process.spawn("kb.query_workers", str(self._memory_limit or 0), repr(self._demote_after))
+        process, conn = child_process.spawn("kb.query_workers", str(self._memory_limit or 0))
         return _Worker(process, conn)
 
     def _give_back(self, worker: _Worker, healthy: bool) -> None:
@@ -242,27 +182,6 @@ class WorkerPool:
             self._cond.notify()
         if healthy and self._closed:
             self._stop(worker)
-
-    def _retire(self, worker: _Worker) -> None:
-        """A worker that answered and exits (its thread demoted for good): another takes its place."""
-        with self._cond:
-            self._count -= 1
-            self._cond.notify()
-        self.retired += 1
-        snapshot, worker.snapshot = worker.snapshot, None
-
-        def reap_and_replace() -> None:
-            try:
-                worker.process.wait(5)
-            except subprocess.TimeoutExpired:
-                worker.process.kill()
-                worker.process.wait(5)
-            worker.conn.close()
-            if snapshot is not None:
-                self._snapshots.release(snapshot)
-            self._replace()
-
-        threading.Thread(target=reap_and_replace, name="vimantic-query-worker-spawn", daemon=True).start()
 
     def _replace(self) -> None:
         with self._cond:
@@ -311,4 +230,4 @@ class WorkerPool:
 
 
 if __name__ == "__main__":
-    _worker_main(Connection(int(sys.argv[1])), int(sys.argv[2]) or None, float(sys.argv[3]))
+    _worker_main(Connection(int(sys.argv[1])), int(sys.argv[2]) or None)
