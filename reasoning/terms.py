@@ -8,6 +8,7 @@ re-serialised by `canonical`.
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Iterable, Iterator
 
@@ -54,8 +55,9 @@ def _canonical_form(o: str) -> str | None:
     """How Oxigraph serialises an object term that `kb.ntriples` wrote, when that is known without parsing it (else
     None): an IRI or a boolean as it is; a plain string whose only escapes are \\" and \\\\ (pyoxigraph wrote it); an
     integer without leading zeros; a double as Python's repr writes it in plain notation (Rust and Python print the same
-    shortest round-trip digits, except that Rust drops a trailing ".0"); a UTC dateTime without trailing zeros in its
-    fraction of a second."""
+    shortest round-trip digits, except that Rust drops a trailing ".0", and at an exact tie between two shortest forms,
+    where Python rounds half to even and Rust up: 562949953421312.25 is "….2" in Python, "….3" in Oxigraph; ties are left
+    to the parser); a UTC dateTime without trailing zeros in its fraction of a second."""
     first = o[0]
     if first == "<":
         return o
@@ -74,7 +76,7 @@ def _canonical_form(o: str) -> str | None:
         return o
     if o.endswith(_DOUBLE_SUFFIX):
         lexical = o[1 : -len(_DOUBLE_SUFFIX)]
-        if "." not in lexical or "e" in lexical or "n" in lexical or repr(float(lexical)) != lexical:
+        if "." not in lexical or "e" in lexical or "n" in lexical or repr(float(lexical)) != lexical or _tie(lexical):
             return None
         return f'"{lexical[:-2]}{_DOUBLE_SUFFIX}' if lexical.endswith(".0") else o
     if o.endswith(_INTEGER_SUFFIX):
@@ -86,6 +88,18 @@ def _canonical_form(o: str) -> str | None:
         fraction = (stamp[2] or "").rstrip("0")
         return f'"{stamp[1]}{"." + fraction if fraction else ""}Z"^^<{v.XSD_DATETIME}>'
     return None
+
+
+def _tie(lexical: str) -> bool:
+    """Whether the double `lexical` (Python's repr, plain notation) lies exactly halfway between two shortest decimal
+    forms: its exact binary value then has one more fractional decimal digit (a 5) than the repr shows."""
+    value = abs(float(lexical))
+    if value == 0.0:
+        return False
+    mantissa, exponent = math.frexp(value)
+    bits = int(mantissa * (1 << 53))
+    fractional_bits = 53 - exponent - ((bits & -bits).bit_length() - 1)  # 2**-b has b fractional decimal digits
+    return fractional_bits == len(lexical) - lexical.index(".")  # the repr's fractional digits + 1
 
 
 def canonical(lines: Iterable[str]) -> list[Triple3]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from pyoxigraph import RdfFormat, Store
@@ -24,7 +25,9 @@ objects = st.one_of(
     st.floats(min_value=0, max_value=4e9).map(nt.datetime_from_stamp),
     st.sampled_from(['"1.0"^^<http://www.w3.org/2001/XMLSchema#double>', '"007"^^<http://www.w3.org/2001/XMLSchema#integer>',
                      '"-0"^^<http://www.w3.org/2001/XMLSchema#integer>', '"0.10000000000000001"^^<http://www.w3.org/2001/XMLSchema#double>',
-                     '"x"^^<http://www.w3.org/2001/XMLSchema#string>', '"chair"@en', "<https://w3id.org/vimantic/ontology#Chair>"]),
+                     '"x"^^<http://www.w3.org/2001/XMLSchema#string>', '"chair"@en', "<https://w3id.org/vimantic/ontology#Chair>",
+                     # a tie between two shortest forms (2**49 + 0.25): Python writes "….2", Oxigraph "….3"
+                     '"562949953421312.2"^^<http://www.w3.org/2001/XMLSchema#double>']),
 )
 
 
@@ -56,3 +59,9 @@ def test_what_ingest_writes_needs_no_scratch_store() -> None:
     written = [nt.double(1.0), nt.double(0.25), nt.integer(7), nt.boolean(True), nt.datetime_from_stamp(1_700_000_000.5),
                nt.string(json.dumps({"https://w3id.org/vimantic/ontology#Chair": 1.0})), nt.string("potted plant"), nt.iri("https://example.org/x")]
     assert all(_canonical_form(o) is not None for o in written)
+
+
+@pytest.mark.parametrize("value", [562949953421312.25, -562949953421312.25, 2.0**50 + 0.75, 0.5, 2.0**52 + 0.5])
+def test_a_double_halfway_between_two_shortest_forms_is_written_as_oxigraph_writes_it(value: float) -> None:
+    line = f'<https://w3id.org/vimantic/map/m/detection/1> <https://w3id.org/vimantic/ontology#value> {nt.double(value)} .'
+    assert set(canonical([line])) == through_store([line])
