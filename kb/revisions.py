@@ -29,7 +29,7 @@ that a reader of a map's layout can ask whether any room or door changed, includ
 from __future__ import annotations
 
 import threading
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 
 from kb.changes import ChangeSet
@@ -88,6 +88,7 @@ class Revisions:
 
         `appends=False`: its appends went through the bulk loader, which recorded them (`record_load`).
         """
+        by_lines = [changes.deletes, changes.inserts] + ([changes.appends] if appends else [])
         with self._lock:
             self._clock += 1
             if changes.updates:
@@ -97,24 +98,26 @@ class Revisions:
                     tracked.whole = self._clock
                     tracked.subjects.clear()
             for graph, subjects in changes.replacements.items():
-                self._note(graph, subjects)
-            for by_graph in (changes.deletes, changes.inserts, changes.appends) if appends else (changes.deletes, changes.inserts):
+                self._note(graph, lambda subjects=subjects: subjects)
+            for by_graph in by_lines:
                 for graph, lines in by_graph.items():
-                    self._note(graph, _subjects(lines))
+                    self._note(graph, lambda lines=lines: _subjects(lines))
 
     def record_load(self, by_graph: Mapping[str, Iterable[str]]) -> None:
         """A bulk load of these statements (N-Triples lines by graph) ended."""
         with self._lock:
             self._clock += 1
             for graph, lines in by_graph.items():
-                self._note(graph, _subjects(lines))
+                self._note(graph, lambda lines=lines: _subjects(lines))
 
-    def _note(self, graph: str, subjects: Iterable[str]) -> None:
+    def _note(self, graph: str, subjects: Callable[[], Iterable[str]]) -> None:
+        """Record the subjects `subjects()` gives, only when `graph` is watched: a graph nobody reads (the reasoner's
+        inferred graphs, 100k-line loads) costs no parsing, which took 39 ms per 100k lines under the lock."""
         tracked = self._graphs.get(graph)
         if tracked is None:
             return
         clock, base = self._clock, graph + "/"
-        for subject in subjects:
+        for subject in subjects():
             tracked.subjects[subject] = clock
             tracked.kinds[_kind(subject, graph, base)] = clock
         if len(tracked.subjects) > self.max_subjects:

@@ -123,9 +123,11 @@ def find_object(
     if room is not None and room not in navigator.rooms.rooms:
         raise NotFound(f"map {map_id!r} has no room {room!r}")
     if audit:
-        bindings = {"class": NamedNode(class_iri), "minScore": Literal(float(min_score)), **shown_bindings(min_detections)}
-        point = {"px": Literal(start[0]), "py": Literal(start[1])}
-        rows = trace.select(kb, "queries", "closest_objects", {"graph": NamedNode(iris.graph), **bindings, **point})
+        bindings = {
+            "graph": NamedNode(iris.graph), "class": NamedNode(class_iri), "minScore": Literal(float(min_score)),
+            **shown_bindings(min_detections), "px": Literal(start[0]), "py": Literal(start[1]),
+        }
+        rows = trace.select(kb, "queries", "closest_objects", bindings)
     else:
         passes = shown_filter(min_detections, min_score)
         rows = [r for r in kept_objects(kb).rows(kb, iris, trace, class_iri) if passes(r)]

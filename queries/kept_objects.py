@@ -20,6 +20,7 @@ from typing import Any
 from pyoxigraph import Literal, NamedNode
 
 from kb.iris import MapIris
+from kb.revisions import Revisions
 from kb.store import KnowledgeBase
 from queries.explain import Trace
 
@@ -27,6 +28,9 @@ Row = dict[str, Any]
 
 ONE_BY_ONE = 6
 """Stale objects up to which each is read on its own (~0.5 ms each; a read of the whole class costs 3–4 ms for 30)."""
+
+_INPUTS = frozenset({"graph", "class", "type", "minDetections", "minScore", "onlyShown"})
+"""Columns of the queries' rows that are bound inputs (or, ?type, the candidate's), not the object's own values."""
 
 _EVERY_OBJECT = {"minDetections": Literal(0), "minScore": Literal(float("-inf")), "onlyShown": Literal(False)}
 
@@ -37,7 +41,11 @@ class _Kept:
     """The revision clock before the read."""
     rows: tuple[Row, ...]
     """Its properties (no row: it lacks a required one; two: two rooms), without ?type."""
-    rooms: tuple[str, ...]
+
+    def stale(self, revisions: Revisions, graph: str, name: str) -> bool:
+        """Whether the object, or a room whose label a row carries, may have changed since the read."""
+        rooms = (row["room"] for row in self.rows if row["room"] is not None)
+        return revisions.changed(graph, name, self.since) or any(revisions.changed(graph, room, self.since) for room in rooms)
 
 
 class KeptObjects:
@@ -64,7 +72,7 @@ class KeptObjects:
         for candidate in candidates:
             name = candidate["object"]
             entry = self._kept.get((graph, name))
-            if entry is None or revisions.changed(graph, name, entry.since) or any(revisions.changed(graph, r, entry.since) for r in entry.rooms):
+            if entry is None or entry.stale(revisions, graph, name):
                 stale.append(name)
             else:
                 kept[name] = entry
@@ -90,10 +98,10 @@ class KeptObjects:
                 if name in by_object and (name, row["room"]) not in seen:  # one row per room, whatever its types
                     seen.add((name, row["room"]))
                     by_object[name].append(row)
-        fresh: dict[str, _Kept] = {}
-        for name, rows in by_object.items():
-            properties = tuple({k: value for k, value in row.items() if k not in _INPUTS} | {"object": name} for row in rows)
-            fresh[name] = _Kept(since, properties, tuple(r["room"] for r in rows if r["room"] is not None))
+        fresh = {
+            name: _Kept(since, tuple({k: value for k, value in row.items() if k not in _INPUTS} for row in rows))
+            for name, rows in by_object.items()
+        }
         with self._lock:
             if len(self._kept) + len(fresh) > self.max_objects:
                 self._kept.clear()
@@ -101,8 +109,6 @@ class KeptObjects:
             self.reads += len(fresh)
         return fresh
 
-
-_INPUTS = frozenset({"graph", "class", "type", "minDetections", "minScore", "onlyShown"})
 
 _BY_STORE: weakref.WeakKeyDictionary[KnowledgeBase, KeptObjects] = weakref.WeakKeyDictionary()
 _BY_STORE_LOCK = threading.Lock()

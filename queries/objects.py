@@ -86,17 +86,21 @@ def _categories(vocabulary: Vocabulary, text: object) -> dict[str, float] | None
     return {vocabulary.label(class_iri): float(p) for class_iri, p in json.loads(str(text)).items()}
 
 
+def _shown_rule(min_detections: int | None) -> tuple[int, bool]:
+    """(least detections, only shown ones): the shown objects when `min_detections` is None, else every object with
+    at least `min_detections` detections, shown or not."""
+    return (1, True) if min_detections is None else (int(min_detections), False)
+
+
 def shown_bindings(min_detections: int | None) -> dict[str, Literal]:
-    """The bindings that choose which objects the object queries return: the shown ones when `min_detections` is
-    None, else every object with at least `min_detections` detections, shown or not."""
-    if min_detections is None:
-        return {"minDetections": Literal(1), "onlyShown": Literal(True)}
-    return {"minDetections": Literal(int(min_detections)), "onlyShown": Literal(False)}
+    """The bindings that choose which objects the object queries return (see `_shown_rule`)."""
+    least, only_shown = _shown_rule(min_detections)
+    return {"minDetections": Literal(least), "onlyShown": Literal(only_shown)}
 
 
 def shown_filter(min_detections: int | None, min_score: float) -> Callable[[dict[str, Any]], bool]:
     """The filter that `shown_bindings` and ?minScore make the object queries apply, over their rows in Python."""
-    least, only_shown = (1, True) if min_detections is None else (int(min_detections), False)
+    least, only_shown = _shown_rule(min_detections)
 
     def passes(row: dict[str, Any]) -> bool:
         return row["nDetections"] >= least and row["score"] >= min_score and (not only_shown or row["shown"] is True)

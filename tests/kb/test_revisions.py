@@ -14,7 +14,7 @@ from kb.changes import ChangeSet
 from kb.revisions import Revisions
 from kb.store import KnowledgeBase
 from kb.writer import Writer
-from tests.kb.test_writer_groups import WAIT, HeldStore
+from tests.kb.held_store import WAIT, HeldStore
 
 GRAPH = "https://example.org/map/m"
 OBJECT = GRAPH + "/object/1"

@@ -13,49 +13,14 @@ from concurrent.futures import Future
 from typing import Any
 
 import pytest
-from pyoxigraph import Store
 
 from kb import ntriples as nt
 from kb.changes import ChangeSet
 from kb.errors import StoreUnavailable
 from kb.writer import Writer
+from tests.kb.held_store import WAIT, HeldStore
 
 GRAPH = "https://example.org/g"
-WAIT = 10.0
-
-
-class HeldStore:
-    """A store whose next `update` waits for `release` (and fails when `fail` is set), counting bulk loads."""
-
-    def __init__(self) -> None:
-        self.store = Store()
-        self.holding = threading.Event()
-        self.entered = threading.Event()
-        self.released = threading.Event()
-        self.fail = False
-        self.bulk_loads = 0
-
-    def hold(self) -> None:
-        self.holding.set()
-        self.entered.clear()
-        self.released.clear()
-
-    def update(self, text: str) -> None:
-        if self.holding.is_set():
-            self.holding.clear()
-            self.entered.set()
-            assert self.released.wait(WAIT)
-            if self.fail:
-                self.fail = False
-                raise OSError("disk full")
-        self.store.update(text)
-
-    def bulk_load(self, *args: Any, **kwargs: Any) -> None:
-        self.bulk_loads += 1
-        self.store.bulk_load(*args, **kwargs)
-
-    def __getattr__(self, name: str) -> Any:
-        return getattr(self.store, name)
 
 
 @pytest.fixture
