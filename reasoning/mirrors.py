@@ -11,13 +11,13 @@ mirror is the change sets' N-Triples lines; what comes back is the inferred grap
 from __future__ import annotations
 
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from kb.changes import ChangeSet
 from reasoning.consistency import ConsistencyReport, check
 from reasoning.engine import Materialization
 from reasoning.schema import Schema
-from reasoning.terms import Triple3, canonical, parse_dump
+from reasoning.terms import Triple3, canonical, canonical_each, parse_dump
 
 
 class MirrorsLost(RuntimeError):
@@ -74,6 +74,9 @@ class _Mirror:
     engine: Materialization
     by_subject: dict[str, set[Triple3]]
     """The map graph's statements by subject as loaded, and replaced subjects' since."""
+    replaced_lines: dict[str, dict[str, Triple3]] = field(default_factory=dict)
+    """Each replaced subject's lines as last replaced, with their triples: a replacement changes a few of an
+    object's lines (its count, its last-seen time), and only the new ones are parsed."""
 
 
 class Mirrors:
@@ -143,7 +146,8 @@ def _apply(mirror: _Mirror, pending: list[GraphChanges]) -> tuple[set[Triple3], 
     """Apply committed change sets, in order, to the mirror; returns the net (removed, added) statements.
 
     Only replaced subjects (objects, robots, settings) need their statements by subject, to retract the old ones;
-    the others (frames, detections, the layout) are looked up in the engine's asserted statements.
+    the others (frames, detections, the layout) are looked up in the engine's asserted statements. A replaced
+    subject's statements that the new ones repeat are left alone (retracting and adding one again nets nothing).
     """
     by_subject = mirror.by_subject
     is_asserted = mirror.engine.is_asserted
@@ -164,15 +168,26 @@ def _apply(mirror: _Mirror, pending: list[GraphChanges]) -> tuple[set[Triple3], 
     for changes in pending:
         for t in canonical(changes.deletes):
             take(t)
-        for subject in changes.replaced:
-            for t in list(by_subject.get(f"<{subject}>", ())):
+        now: dict[str, set[Triple3]] = {}
+        for subject, block in changes.replaced.items():
+            known = mirror.replaced_lines.get(subject, {})
+            parsed = canonical_each([line for line in block if line not in known])
+            lines = {line: known.get(line) or parsed[line] for line in block}
+            if lines:
+                mirror.replaced_lines[subject] = lines
+            else:
+                mirror.replaced_lines.pop(subject, None)  # removed (an object deleted from the map)
+            now[subject] = set(lines.values())
+        for subject, triples in now.items():
+            for t in [t for t in by_subject.get(f"<{subject}>", ()) if t not in triples]:
                 take(t)
-        mirrored = canonical([x for block in changes.replaced.values() for x in block])
-        for t in (*canonical(changes.added), *mirrored):
+        fresh = [t for subject, triples in now.items() for t in triples - by_subject.get(f"<{subject}>", set())]
+        for t in (*canonical(changes.added), *fresh):
             if t in removed:
                 removed.discard(t)
             elif t not in added and not is_asserted(t):
                 added.add(t)
-        for t in mirrored:
-            by_subject.setdefault(t[0], set()).add(t)
+        for triples in now.values():
+            for t in triples:
+                by_subject.setdefault(t[0], set()).add(t)
     return removed, added

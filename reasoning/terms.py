@@ -131,6 +131,24 @@ def canonical(lines: Iterable[str]) -> list[Triple3]:
     return list(found)
 
 
+def canonical_each(lines: Iterable[str]) -> dict[str, Triple3]:
+    """Each line's triple in Oxigraph's serialisation (as `canonical`, but by line: lines whose object has no known
+    canonical form go through a scratch store one by one, which the service's own writes seldom need).
+
+    >>> canonical_each(['<http://a> <http://p> "1.0"^^<http://www.w3.org/2001/XMLSchema#double> .'])
+    {'<http://a> <http://p> "1.0"^^<http://www.w3.org/2001/XMLSchema#double> .': ('<http://a>', '<http://p>', '"1"^^<http://www.w3.org/2001/XMLSchema#double>')}
+    """
+    out: dict[str, Triple3] = {}
+    for text in lines:
+        s, p, o = text[:-2].split(" ", 2)
+        form = _canonical_form(o) if s[0] == "<" else None
+        if form is not None:
+            out[text] = (s, p, form)
+        else:
+            out[text] = canonical([text])[0]
+    return out
+
+
 def graph_triples(store: Store, graph: str) -> list[Triple3]:
     """Every statement of a named graph, as N-Triples terms."""
     return parse_dump(graph_dump(store, graph))
