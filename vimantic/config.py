@@ -43,6 +43,9 @@ class Settings:
     """Messages per second a robot websocket may send on average (token bucket); past it, close 1008."""
     ws_burst: int = 2000
     """Messages a robot websocket may send at once above `ws_max_rate` (the token bucket's size)."""
+    ws_deflate: bool = False
+    """Offer websocket compression (permessage-deflate). Off: a robot's frame is a few hundred bytes of JSON, and
+    compressing every frame and ack cost both ends CPU (50 robots: 0.13 of a core of the 2 the machine has)."""
 
     @classmethod
     def from_environment(cls, token_file: Path | None = None, **overrides: object) -> Settings:

@@ -20,6 +20,7 @@ def uvicorn_server(service: Service, settings: Settings, *, log_level: str = "in
         log_level=log_level,
         # The sans-I/O websockets protocol: the legacy one is deprecated by websockets ≥ 14.
         ws="websockets-sansio",
+        ws_per_message_deflate=settings.ws_deflate,
         lifespan="on",
         timeout_graceful_shutdown=10,
     )

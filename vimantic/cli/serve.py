@@ -43,13 +43,16 @@ def serve(
     query_row_limit: int = typer.Option(100_000, "--query-row-limit", min=1, help="Most rows (or triples) a SPARQL answer may have."),
     query_workers: int = typer.Option(2, "--query-workers", min=1, help="SPARQL queries that may run at once (worker processes)."),
     query_memory: int = typer.Option(4096, "--query-memory", min=0, help="Memory limit of each query worker, MiB (0: none)."),
+    ws_deflate: bool = typer.Option(
+        False, "--ws-deflate/--no-ws-deflate", help="Offer websocket compression (permessage-deflate); off saves both ends CPU."
+    ),
 ) -> None:
     """Serve the vimantic API (OpenAPI docs at /docs)."""
     data_dir = data or default_data_dir()
     try:
         settings = Settings.from_environment(
             token_file=token_file, data_dir=data_dir, host=host, port=port, max_body_bytes=max_body, query_timeout=query_timeout,
-            query_row_limit=query_row_limit, query_workers=query_workers, query_memory_mb=query_memory,
+            query_row_limit=query_row_limit, query_workers=query_workers, query_memory_mb=query_memory, ws_deflate=ws_deflate,
             protect_reads=protect_reads, cors_origins=tuple(cors_origin), store_url=store,
         )
         check_exposure(settings)

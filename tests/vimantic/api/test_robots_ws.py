@@ -338,3 +338,25 @@ def test_a_goal_reaches_the_robot_over_its_websocket(anto: RunningServer) -> Non
     assert goal == {"type": "goal", "pose": {"x": 3.5, "y": 1.25, "yaw": 1.57}, "frame": "map"}
     with anto.client() as c:  # the robot has left: the goal cannot be sent
         assert c.post("/maps/anto/robots/r1/goal", json={"x": 1.0, "y": 1.0, "yaw": 0.0}).status_code == 409
+
+
+def test_compression_is_not_negotiated_unless_the_service_offers_it(anto: RunningServer, tmp_path: Path) -> None:
+    """The `websockets` client offers permessage-deflate; by default the service declines it (`--ws-deflate` on)."""
+
+    async def extensions(url: str) -> str | None:
+        async with connect(url) as ws:
+            await hello(ws)
+            await ws.send(json.dumps(localization(1, 1.0, 1.0)))
+            assert (await answer(ws)) == {"ack": 1}  # acknowledged uncompressed
+            return ws.response.headers.get("Sec-WebSocket-Extensions") if ws.response is not None else None
+
+    assert asyncio.run(extensions(ws_url(anto))) is None
+    with Service.open(tmp_path / "deflate") as service:
+        live = LiveServer(service, Settings(ws_deflate=True)).start()
+        try:
+            with httpx.Client(base_url=live.url) as c:
+                assert c.put("/maps/anto", json=TWO_ROOMS).status_code == 201
+            offered = asyncio.run(extensions(ws_url(live)))
+        finally:
+            live.stop()
+    assert offered is not None and "permessage-deflate" in offered
