@@ -118,12 +118,11 @@ def canonical(lines: Iterable[str]) -> list[Triple3]:
     found: dict[Triple3, None] = {}
     rest: list[str] = []
     for text in lines:
-        s, p, o = text[:-2].split(" ", 2)
-        form = _canonical_form(o) if s[0] == "<" else None
-        if form is None:
+        t = _split(text)
+        if t is None:
             rest.append(text)
         else:
-            found[(s, p, form)] = None
+            found[t] = None
     if rest:
         scratch = Store()
         scratch.load("\n".join(rest), format=RdfFormat.N_TRIPLES)
@@ -138,15 +137,14 @@ def canonical_each(lines: Iterable[str]) -> dict[str, Triple3]:
     >>> canonical_each(['<http://a> <http://p> "1.0"^^<http://www.w3.org/2001/XMLSchema#double> .'])
     {'<http://a> <http://p> "1.0"^^<http://www.w3.org/2001/XMLSchema#double> .': ('<http://a>', '<http://p>', '"1"^^<http://www.w3.org/2001/XMLSchema#double>')}
     """
-    out: dict[str, Triple3] = {}
-    for text in lines:
-        s, p, o = text[:-2].split(" ", 2)
-        form = _canonical_form(o) if s[0] == "<" else None
-        if form is not None:
-            out[text] = (s, p, form)
-        else:
-            out[text] = canonical([text])[0]
-    return out
+    return {text: _split(text) or canonical([text])[0] for text in lines}
+
+
+def _split(text: str) -> Triple3 | None:
+    """The triple of a line whose object's canonical form is known (`_canonical_form`), split as it is; else None."""
+    s, p, o = text[:-2].split(" ", 2)
+    form = _canonical_form(o) if s[0] == "<" else None
+    return None if form is None else (s, p, form)
 
 
 def graph_triples(store: Store, graph: str) -> list[Triple3]:
