@@ -170,15 +170,7 @@ def _apply(mirror: _Mirror, pending: list[GraphChanges]) -> tuple[set[Triple3], 
             take(t)
         now: dict[str, set[Triple3]] = {}
         for subject, block in changes.replaced.items():
-            known = mirror.replaced_lines.get(subject, {})
-            parsed = canonical_each([line for line in block if line not in known])
-            lines = {line: known.get(line) or parsed[line] for line in block}
-            if lines:
-                mirror.replaced_lines[subject] = lines
-            else:
-                mirror.replaced_lines.pop(subject, None)  # removed (an object deleted from the map)
-            now[subject] = set(lines.values())
-        for subject, triples in now.items():
+            now[subject] = triples = _replaced(mirror, subject, block)
             for t in [t for t in by_subject.get(f"<{subject}>", ()) if t not in triples]:
                 take(t)
         fresh = [t for subject, triples in now.items() for t in triples - by_subject.get(f"<{subject}>", set())]
@@ -191,3 +183,15 @@ def _apply(mirror: _Mirror, pending: list[GraphChanges]) -> tuple[set[Triple3], 
             for t in triples:
                 by_subject.setdefault(t[0], set()).add(t)
     return removed, added
+
+
+def _replaced(mirror: _Mirror, subject: str, block: list[str]) -> set[Triple3]:
+    """The triples of a replaced subject's new lines, parsing only the lines it was not last replaced with."""
+    known = mirror.replaced_lines.get(subject, {})
+    parsed = canonical_each([line for line in block if line not in known])
+    lines = {line: known.get(line) or parsed[line] for line in block}
+    if lines:
+        mirror.replaced_lines[subject] = lines
+    else:
+        mirror.replaced_lines.pop(subject, None)  # removed (an object deleted from the map)
+    return set(lines.values())
