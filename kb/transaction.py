@@ -3,7 +3,7 @@
 Replaced subjects (objects, robots, counters) are diffed against what this store was last given for them, so that
 an object that changes a few values writes only those: the statements each replaced subject was given are kept
 per (graph, subject). Used by `kb.writer`: `commit` in its committer thread only; `load` (the bulk loader, which
-touches none of that) and `insert` also from the threads that call `Writer.load_aside` and `Writer.insert_aside`.
+touches none of that) also from the thread that calls `Writer.load_aside`.
 """
 
 from __future__ import annotations
@@ -98,16 +98,6 @@ class Transactions:
                 self._written[key] = lines
             else:
                 self._written.pop(key, None)
-
-    def insert(self, by_graph: Mapping[str, Collection[str]]) -> None:
-        """Insert statements in one transaction of their own (touches none of what `commit` remembers)."""
-        if not any(by_graph.values()):
-            return
-        try:
-            self.store.update("INSERT DATA { " + _graph_blocks(by_graph) + " }")
-        finally:
-            if self.revisions is not None:
-                self.revisions.record_load(by_graph)
 
     def load(self, by_graph: Mapping[str, Collection[str]]) -> None:
         """Add statements with the bulk loader (not a transaction: see docs/durability.md, "The bulk loader")."""

@@ -188,19 +188,6 @@ class Writer:
             raise StoreUnavailable("the store is closed; no more writes are accepted")
         self._transactions.load(by_graph)
 
-    def insert_aside(self, by_graph: Mapping[str, Collection[str]]) -> None:
-        """Insert statements now, in one transaction, in the caller's thread, beside the queue: the groups go on
-        committing meanwhile. For the same statements as `load_aside` (no queued job deletes them; the caller
-        orders them against its own deletes), when there are too few to be worth the bulk loader's files.
-
-        Raises:
-            StoreUnavailable: the writer is closed.
-            OSError, RuntimeError: what the store raised (nothing of the statements was written).
-        """
-        if self._closed:
-            raise StoreUnavailable("the store is closed; no more writes are accepted")
-        self._transactions.insert(by_graph)
-
     def barrier(self) -> None:
         """From inside a job: return once every earlier group is committed, so that the store shows it (the jobs
         of the running group that came before stay invisible, as always). Elsewhere it does nothing.

@@ -10,8 +10,7 @@ write jobs go on meanwhile (they share the interpreter, but the writer is never 
 2. it gives the noted changes and the materialised statements' difference to the map's in-memory mirror
    (`reasoning.mirrors`): retracted statements go through DRed, new ones through semi-naive evaluation;
 3. it submits the inferred graph's difference to the writer (one small job, which commits with the next group), and
-   keeps the consistency report. Many new statements (a busy map's job covers thousands of new detections) go to a
-   `reasoning.backfill` queue instead, whose own thread inserts them a chunk at a time beside the robots' commits.
+   keeps the consistency report.
 
 The mirrors run in the reasoner's thread, or (`process=True`, as `vimantic serve` runs) in a child process of their
 own, where the parsing and set algebra of step 2, most of a job, take the other core instead of ingestion's
@@ -37,15 +36,12 @@ from dataclasses import dataclass
 
 from typing import TYPE_CHECKING, TypeVar
 
-from pyoxigraph import NamedNode
-
 from kb import maps
 from kb.changes import ChangeSet
 from kb.errors import StoreUnavailable
 from kb.iris import MapIris
 from kb.records import LayoutRecord
 from kb.store import KnowledgeBase
-from reasoning.backfill import BULK_FROM, CHUNK, Backfill
 from reasoning.closure import inferred_lines, posteriors_of, tbox_ancestors
 from reasoning.consistency import ConsistencyReport
 from reasoning.evidence import read_evidence
@@ -98,8 +94,6 @@ class LiveReasoning:
         min_interval: float = 0.0,
         max_share: float = 0.25,
         process: bool = False,
-        backfill_chunk: int = CHUNK,
-        backfill_bulk_from: int = BULK_FROM,
     ) -> None:
         self.kb = kb
         self.process = process
@@ -134,11 +128,6 @@ class LiveReasoning:
         """For each reasoning job, from the commit it follows (the first, for a burst) to its own commit."""
         self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vimantic-reasoning", initializer=_lower_priority)
         """Runs the reasoning jobs, one at a time, in the order they were queued."""
-        self._backfill = Backfill(
-            kb.writer.insert_aside, kb.writer.load_aside, self._invalidated,
-            chunk=backfill_chunk, bulk_from=backfill_bulk_from, initializer=_lower_priority,
-        )
-        """A job's many new statements, written a chunk at a time (see `_write`)."""
         self._unsubscribe = ingestion.changes.subscribe(self._heard)
         ingestion.invalidation_listeners.append(self._invalidated)
 
@@ -148,7 +137,6 @@ class LiveReasoning:
         if self._invalidated in self.ingestion.invalidation_listeners:
             self.ingestion.invalidation_listeners.remove(self._invalidated)
         self._worker.shutdown(wait=True)
-        self._backfill.close()
         if self._mirrors is not None:
             self._mirrors.close()
 
@@ -229,8 +217,6 @@ class LiveReasoning:
 
         A deleted map is noted as a reload; its job finds the map gone and forgets it (in the reasoner's thread,
         which alone touches the mirrors)."""
-        if event.kind == "map-deleted":
-            self._backfill.forget(event.map_id)
         self._pending.setdefault(event.map_id, []).append(None if event.kind == "map-deleted" else event)
         self._schedule(event.map_id)
 
@@ -241,7 +227,6 @@ class LiveReasoning:
         commit; the reasoner's thread does not wait for the writer, so the reload is queued behind an empty write job:
         when that one is committed, so is the raw write."""
         targets = list(self._maps) if map_id is None else [map_id]
-        self._backfill.forget(map_id)  # the reload writes what the stored graph lacks
 
         def reload(_: object) -> None:
             for target in targets:
@@ -302,23 +287,25 @@ class LiveReasoning:
         The write job only merges `out` (it reads nothing), so it may run while earlier groups commit. If its commit
         fails, the mirror is ahead of the store: the map is reloaded by the next job, queued at once.
 
-        Many new entailments (a busy map's job covers seconds of frames: 50 robots' gave 14k-176k statements) go to
-        the backfill queue, whose thread inserts them a chunk at a time beside the writer's queue: in the job's write
-        they held every robot's commit behind them for up to 1.2 s, and bulk-loaded they held it while RocksDB took
-        the files in. They are about subjects that lost nothing (`_write_delta`), and only this thread writes the
-        inferred graphs. They are inserted once this reasoner's last write (its deletes) is committed, and what this
-        job deletes is withdrawn from the queue before the job's write is submitted. The future resolves once the
-        job's write and its queued statements are committed."""
-        for graph, lines in out.deletes.items():
-            self._backfill.discard(map_id, graph, lines)
-        queued: Future[None] | None = None
-        if out.append_count >= self._backfill.chunk:
-            queued = self._backfill.add(map_id, out.appends, after=self._last_write)  # its deletes first
+        Many new entailments (a busy map's job covers seconds of frames: 50 robots' gave 14k-176k statements) are
+        bulk-loaded here, in the reasoner's thread, beside the writer's queue: in the job's write they held every
+        robot's commit behind them for up to 1.2 s. They are about subjects that lost nothing (`_write_delta`), and
+        only this thread writes the inferred graphs: once this reasoner's earlier writes are committed, nothing
+        queued can delete them."""
+        if out.append_count >= self.kb.writer.bulk_threshold:
+            if self._last_write is not None:
+                futures.wait([self._last_write])  # its deletes must not land after these
+            try:
+                self.kb.writer.load_aside(out.appends)
+            except Exception:
+                self._maps.pop(map_id, None)  # the mirror is ahead of the store: reload at the next job
+                self._invalidated(map_id)
+                raise
             out.appends.clear()
         if out.is_empty:
             done: Future[T] = Future()
             done.set_result(result)
-            return done if queued is None else _joined(done, queued)
+            return done
 
         def merge(changes: ChangeSet) -> T:
             changes.merge(out)
@@ -326,7 +313,7 @@ class LiveReasoning:
 
         written = self.kb.writer.submit(merge, rollback=lambda: self._invalidated(map_id), overlap=True)
         self._last_write = written  # type: ignore[assignment]
-        return written if queued is None else _joined(written, queued)
+        return written
 
     def _relayed(self, work: Future[Future[T]]) -> Future[T]:
         """A future of `work`'s write (what `settled` waits for, like a scheduled job)."""
@@ -348,10 +335,6 @@ class LiveReasoning:
             if not maps.map_exists(self.kb, map_id):
                 if self._maps.pop(map_id, None) is not None:
                     self.mirrors.forget(map_id)
-                self._backfill.forget(map_id).result()
-                iris = MapIris.of(map_id)
-                if _has_statements(self.kb, iris.inferred):
-                    changes.drop_graph(iris.inferred)  # a chunk submitted before the map's deletion landed after it
                 with self._lock:
                     self._reports.pop(map_id, None)
                 return None
@@ -397,7 +380,6 @@ class LiveReasoning:
         Only the difference is written: after a restart a large map's inferred graph is usually right already
         (845k statements for a 100k-detection map took 53 s to write again, inside a transaction). The stored
         graph is read once this reasoner's earlier writes are committed: only they change it."""
-        self._backfill.forget(iris.map_id).result()  # what is queued for it is in what the reload writes
         if self._last_write is not None:
             futures.wait([self._last_write])
         dump = graph_dump(self.kb.store, iris.graph)
@@ -455,33 +437,6 @@ def _write_delta(changes: ChangeSet, graph: str, added: set[Triple3], removed: s
         touched = {t[0] for t in removed}
         changes.insert(graph, [f"{s} {p} {o} ." for s, p, o in added if s in touched])
         changes.append(graph, [f"{s} {p} {o} ." for s, p, o in added if s not in touched])
-
-
-def _has_statements(kb: KnowledgeBase, graph: str) -> bool:
-    return next(iter(kb.store.quads_for_pattern(None, None, None, NamedNode(graph))), None) is not None
-
-
-def _joined(first: Future[T], also: Future[None]) -> Future[T]:
-    """A future of `first`'s result that resolves once `also` has too (with the error of either)."""
-    joined: Future[T] = Future()
-    lock = threading.Lock()  # the two may finish in two threads at once: one of them resolves `joined`
-    fired = False
-
-    def finish(_: object) -> None:
-        nonlocal fired
-        with lock:
-            if fired or not (first.done() and also.done()):
-                return
-            fired = True
-        error = first.exception() or also.exception()
-        if error is None:
-            joined.set_result(first.result())
-        else:
-            joined.set_exception(error)
-
-    first.add_done_callback(finish)
-    also.add_done_callback(finish)
-    return joined
 
 
 def _relay(done: Future[Future[T]], proxy: Future[T]) -> None:

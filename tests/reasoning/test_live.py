@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import threading
-import time
 from collections.abc import Iterator
 
 import pytest
@@ -91,34 +90,26 @@ def test_the_incrementally_kept_graph_equals_a_full_rebuild(service: Service, li
     assert inferred(service, iris) == reason_map(service.kb, "home").output()
 
 
-class Recording:
-    """The writer's store, recording what it is given: each update (a transaction) and each bulk load, by thread."""
+def test_a_large_batch_whose_entailments_are_bulk_loaded_equals_a_full_rebuild(service: Service, live: LiveReasoning) -> None:
+    # 600 detections entail thousands of statements about the new detections: the reasoner bulk-loads those itself,
+    # beside the writer's queue, before the transaction that moves the rooms' categories; then an object removal
+    # retracts some of them.
+    iris = new_map(service)
+    loads: list[str] = []
+    threads: list[str] = []
+    store = service.kb.store
+    original = store.bulk_load
 
-    def __init__(self, store: object) -> None:
-        self.store = store
-        self.updates: list[str] = []
-        self.loads: list[tuple[str, str]] = []
+    class Counting:
+        def __getattr__(self, name: str) -> object:
+            return getattr(store, name)
 
-    def __getattr__(self, name: str) -> object:
-        return getattr(self.store, name)
+        def bulk_load(self, data: str, **kwargs: object) -> None:
+            loads.append(data)
+            threads.append(threading.current_thread().name)
+            original(data, **kwargs)
 
-    def update(self, sparql: str, **kwargs: object) -> None:
-        self.updates.append(sparql)
-        self.store.update(sparql, **kwargs)  # type: ignore[attr-defined]
-
-    def bulk_load(self, data: str, **kwargs: object) -> None:
-        self.loads.append((data, threading.current_thread().name))
-        self.store.bulk_load(data, **kwargs)  # type: ignore[attr-defined]
-
-
-def recording(service: Service) -> Recording:
-    store = Recording(service.kb.store)
-    service.kb.writer._transactions.store = store  # type: ignore[assignment]
-    return store
-
-
-def large_batch(service: Service) -> None:
-    """200 frames of a toilet, a sink and a bed: 600 detections, whose entailments are thousands of statements."""
+    service.kb.writer._transactions.store = Counting()  # type: ignore[assignment]
     messages = [
         detections_message(seq, *(detection(label, x, y, size[2] / 2, size=size) for label, (x, y, size) in
                                   (("toilet", PLACES["toilet"]), ("sink", PLACES["sink"]), ("bed", PLACES["bed"]))),
@@ -127,75 +118,15 @@ def large_batch(service: Service) -> None:
     ]
     parsed, rejected = parse_body(ndjson(*messages))
     service.ingestion.ingest("home", parsed, rejected=rejected).result()
-
-
-def inferred_lines_per_update(store: Recording, iris: MapIris) -> list[int]:
-    """For each transaction that wrote the inferred graph, how many lines it had in that graph."""
-    block = f"GRAPH <{iris.inferred}> {{\n"
-    counts = []
-    for sparql in store.updates:
-        if block in sparql:
-            lines = sparql.split(block, 1)[1].split("\n}", 1)[0]
-            counts.append(lines.count("\n") + 1)
-    return counts
-
-
-def test_a_large_batchs_entailments_are_written_a_chunk_at_a_time_and_equal_a_full_rebuild(service: Service, live: LiveReasoning) -> None:
-    # The thousands of statements about the new detections go in transactions of at most a chunk each, which
-    # commit with the robots' next jobs; nothing is bulk-loaded. Then an object removal retracts some of them.
-    iris = new_map(service)
-    store = recording(service)
-    large_batch(service)
     live.settled().result()
-    written = inferred_lines_per_update(store, iris)
-    assert sum(written) > 4 * live._backfill.chunk, written
-    assert max(written) <= live._backfill.chunk + 100, written  # a chunk, or a job's own few statements
-    assert not [data for data, _ in store.loads if f"<{iris.inferred}>" in data]
+    inferred_loads = [name for data, name in zip(loads, threads) if f"<{iris.inferred}>" in data]
+    assert inferred_loads, "the entailments of 600 detections are bulk-loaded"
+    assert all(name.startswith("vimantic-reasoning") for name in inferred_loads), inferred_loads
     assert has_type(service, iris, "bath", "ContainsConfirmedToilet")
     assert inferred(service, iris) == reason_map(service.kb, "home").output()
     service.ingestion.delete_object("home", 1).result()
     live.settled().result()
     assert inferred(service, iris) == reason_map(service.kb, "home").output()
-
-
-def test_a_removal_while_the_backfill_writes_withdraws_what_it_retracts(service: Service) -> None:
-    # Small chunks: the batch's entailments take hundreds of commits, and the object's removal is reasoned over
-    # meanwhile. What it retracts and is still queued must never be written after the retraction.
-    live = LiveReasoning(service.kb, service.ingestion, backfill_chunk=20)
-    insert = live._backfill._insert
-    live._backfill._insert = lambda by_graph: (time.sleep(0.01), insert(by_graph))  # a slow disk
-    try:
-        iris = new_map(service)
-        large_batch(service)
-        assert eventually(lambda: live._backfill.size > 0, timeout=30)
-        service.ingestion.delete_object("home", 1).result()
-        assert live._backfill.size > 0, "the removal was reasoned over while the queue still had statements"
-        live.settled().result()
-        assert not any(f"<{iris.object(1)}>" in s for s, _, _ in inferred(service, iris))
-        assert inferred(service, iris) == reason_map(service.kb, "home").output()
-    finally:
-        live.close()
-
-
-def test_from_bulk_from_queued_statements_the_backfill_bulk_loads_its_queue(service: Service) -> None:
-    # Chunks that cannot keep up: once `bulk_from` statements are queued, the backfill's thread bulk-loads them all
-    # (beside the writer's queue), so the inferred graph's lag stays bounded.
-    live = LiveReasoning(service.kb, service.ingestion, backfill_chunk=50, backfill_bulk_from=200)
-    try:
-        iris = new_map(service)
-        store = recording(service)
-        large_batch(service)
-        live.settled().result()
-        inferred_loads = [name for data, name in store.loads if f"<{iris.inferred}>" in data]
-        assert inferred_loads, "the queue past bulk_from is bulk-loaded"
-        assert set(inferred_loads) == {"vimantic-backfill"}, inferred_loads
-        assert live._backfill.size == 0
-        assert inferred(service, iris) == reason_map(service.kb, "home").output()
-        service.ingestion.delete_object("home", 1).result()
-        live.settled().result()
-        assert inferred(service, iris) == reason_map(service.kb, "home").output()
-    finally:
-        live.close()
 
 
 def test_raising_gamma_unconfirms_the_toilet(service: Service, live: LiveReasoning) -> None:
