@@ -63,6 +63,12 @@ class KnowledgeBase:
         """Compacts an on-disk store once writes pause after large bulk loads (`kb.compaction`)."""
         self._closed = False
 
+    @property
+    def cache_dir(self) -> Path | None:
+        """A directory beside an on-disk store for what can be computed again from it (the T-box's closure), so that
+        the next process need not; None for an in-memory or remote store."""
+        return None if self.path is None else self.path.parent / f"{self.path.name}.cache"
+
     @classmethod
     def open(cls, path: Path | str | None) -> KnowledgeBase:
         """Open (or create) the store at `path`, or an in-memory store when `path` is None.

@@ -15,12 +15,14 @@ import threading
 from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass
+from pathlib import Path
 
 import owlrl
 import rdflib
 
 from kb import vocabulary as v
 from kb.store import KnowledgeBase
+from reasoning import tbox_cache
 from reasoning.schema import Schema, compile_schema
 from reasoning.terms import Triple3, from_rdflib, graph_triples, is_literal, rdflib_graph
 
@@ -59,12 +61,14 @@ def store_tbox(kb: KnowledgeBase) -> list[Triple3]:
 
 
 def load_tbox(kb: KnowledgeBase, extra: Iterable[Triple3] = ()) -> TBox:
-    """The store's T-box (plus `extra` ontology statements), closed by owlrl and compiled."""
-    return close_tbox([*store_tbox(kb), *extra])
+    """The store's T-box (plus `extra` ontology statements), closed by owlrl and compiled; the closure is kept beside
+    an on-disk store for the next process (`reasoning.tbox_cache`)."""
+    return close_tbox([*store_tbox(kb), *extra], cache=kb.cache_dir)
 
 
-def close_tbox(triples: Iterable[Triple3]) -> TBox:
-    """Close an ontology with owlrl (cached by content) and compile its rules.
+def close_tbox(triples: Iterable[Triple3], *, cache: Path | None = None) -> TBox:
+    """Close an ontology with owlrl (cached by content in this process, and in the directory `cache` if given) and
+    compile its rules.
 
     Raises:
         UnsupportedOntology: the ontology uses a construct the compiled rules cannot follow.
@@ -76,8 +80,7 @@ def close_tbox(triples: Iterable[Triple3]) -> TBox:
     with _lock:
         closed = _cache.get(digest)
         if closed is None:
-            log.info("closing the T-box with owlrl (%d statements)", len(canonical_source))
-            closed = _cache[digest] = _owlrl_closure(canonical_source)
+            closed = _cache[digest] = _closed(canonical_source, digest, cache)
     back = {c: b for b, c in to_canonical.items()}
     closure = frozenset(_relabel(t, back) for t in closed.closure)
     return TBox(triples=source, closure=closure, schema=compile_schema(closure), errors=closed.errors)
@@ -90,6 +93,22 @@ _ANNOTATIONS = frozenset(
     f"<{iri}>"
     for iri in (v.LABEL, v.RDFS + "comment", v.ALT_LABEL, v.SKOS + "prefLabel", "http://purl.org/dc/terms/description", v.OWL + "versionInfo", v.VM + "sourceSha256")
 )
+
+
+def _closed(canonical_source: list[Triple3], digest: str, cache: Path | None) -> _Closed:
+    """owlrl's closure of an ontology (in canonical labels): read from `cache` when it holds it, else computed (and
+    kept there)."""
+    key = None if cache is None else tbox_cache.cache_key(digest)
+    if cache is not None and key is not None:
+        kept = tbox_cache.read(cache, key)
+        if kept is not None:
+            log.info("read the T-box closure from %s", cache)
+            return _Closed(*kept)
+    log.info("closing the T-box with owlrl (%d statements)", len(canonical_source))
+    closed = _owlrl_closure(canonical_source)
+    if cache is not None and key is not None:
+        tbox_cache.write(cache, key, closed.closure, closed.errors)
+    return closed
 
 
 def _owlrl_closure(triples: list[Triple3]) -> _Closed:

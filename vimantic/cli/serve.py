@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import typer
+import uvicorn.logging
 
 from kb import KnowledgeBase
 from kb.errors import InvalidInput, VimanticError
@@ -49,6 +50,7 @@ def serve(
 ) -> None:
     """Serve the vimantic API (OpenAPI docs at /docs)."""
     data_dir = data or default_data_dir()
+    show_logs(log_level)
     try:
         settings = Settings.from_environment(
             token_file=token_file, data_dir=data_dir, host=host, port=port, max_body_bytes=max_body, query_timeout=query_timeout,
@@ -87,6 +89,22 @@ def serve(
         heap.stop()
         service.close()
         console.print("vimantic stopped; store closed")
+
+
+SERVICE_LOGGERS = ("kb", "ingest", "reasoning", "queries", "vimantic")
+"""The service's own loggers (one per layer), which `--log-level` sets as it sets uvicorn's."""
+
+
+def show_logs(level: str) -> None:
+    """Show the service's own log records (the store's, ingestion's, the reasoner's, the robots' connections) on stderr
+    from `level` up, as uvicorn shows its own; without this only their warnings would show, unformatted."""
+    numeric = logging.DEBUG if level.lower() == "trace" else logging.getLevelNamesMapping().get(level.upper(), logging.INFO)
+    handler = logging.StreamHandler()
+    handler.setFormatter(uvicorn.logging.DefaultFormatter("%(levelprefix)s %(name)s: %(message)s", use_colors=False))
+    for name in SERVICE_LOGGERS:
+        logger = logging.getLogger(name)
+        logger.setLevel(numeric)
+        logger.addHandler(handler)
 
 
 def check_exposure(settings: Settings) -> None:

@@ -140,6 +140,40 @@ def test_serve_runs_the_api_over_an_on_disk_store_that_keeps_the_map(tmp_path: P
     reopened.close()
 
 
+def _serve_until_up_then_stop(data: Path) -> str:
+    """Run `vimantic serve --log-level info` until `/healthz` answers, stop it with SIGTERM; returns what it logged."""
+    sock = bound_socket("127.0.0.1", 0)
+    port = sock.getsockname()[1]
+    sock.close()
+    process = subprocess.Popen([VIMANTIC, "serve", "--data", str(data), "--port", str(port), "--log-level", "info"],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                if httpx.get(f"http://127.0.0.1:{port}/healthz", timeout=1).status_code == 200:
+                    break
+            except httpx.TransportError:
+                if time.monotonic() > deadline or process.poll() is not None:
+                    raise
+                time.sleep(0.05)
+    finally:
+        process.terminate()
+        _, logged = process.communicate(timeout=30)
+    assert process.returncode == 0, logged
+    return logged
+
+
+def test_serve_logs_its_start_up_and_a_restart_reads_the_kept_t_box_closure(tmp_path: Path) -> None:
+    first = _serve_until_up_then_stop(tmp_path / "store")
+    assert "reasoning.tbox: closing the T-box with owlrl" in first
+    assert "kb.store: loading the vimantic T-box" in first
+    assert list((tmp_path / "store.cache").glob("tbox-closure-*.json"))
+    second = _serve_until_up_then_stop(tmp_path / "store")
+    assert "reasoning.tbox: read the T-box closure from" in second
+    assert "closing the T-box with owlrl" not in second and "loading the vimantic T-box" not in second
+
+
 def test_serve_refuses_a_store_in_use(tmp_path: Path) -> None:
     store = KnowledgeBase.open(tmp_path / "store")
     try:
