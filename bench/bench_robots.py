@@ -12,6 +12,12 @@ linked to them). Target from issue 3: 50 robots, p99 ≤ 50 ms, none lost, none 
 
 The 2-core machine runs the service and the robots' processes at once, so the robots' own CPU use is part of
 the latency measured; `late` in the notes counts frames the robot itself sent over 20 ms behind schedule.
+
+Two floors are measured beside vimantic at 50 robots, with the same robots (`bench/ack_floor.py`): a server on the
+same stack that only parses each frame and acknowledges it, and one that also commits the statements vimantic writes
+for a frame (about 54, in groups, one thread, the same SPARQL update form) before acknowledging. Neither fuses,
+validates nor reasons: what vimantic adds above the second is its own work, and what the second needs is the least
+that these statements in an on-disk Oxigraph store cost on this machine.
 """
 
 from __future__ import annotations
@@ -74,10 +80,14 @@ def _free_port() -> int:
         return int(sock.getsockname()[1])
 
 
-def _start_service(data_dir: Path) -> tuple[subprocess.Popen[bytes], str]:
-    """`vimantic serve --data DIR` in its own process, on a free loopback port; returns it and its URL."""
+def _start_service(data_dir: Path, floor: str | None = None) -> tuple[subprocess.Popen[bytes], str]:
+    """`vimantic serve --data DIR` (or with `floor`, `python -m bench.ack_floor --mode FLOOR`) in its own process, on a
+    free loopback port; returns it and its URL."""
     port = _free_port()
-    command = [sys.executable, "-m", "vimantic", "serve", "--data", str(data_dir), "--port", str(port), "--log-level", "warning"]
+    if floor is None:
+        command = [sys.executable, "-m", "vimantic", "serve", "--data", str(data_dir), "--port", str(port), "--log-level", "warning"]
+    else:
+        command = [sys.executable, "-m", "bench.ack_floor", "--mode", floor, "--data", str(data_dir), "--port", str(port)]
     process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     url = f"http://127.0.0.1:{port}"
     deadline = time.monotonic() + 60
@@ -203,12 +213,13 @@ class RunReport:
     reconnects: int
     late: int
     latencies: np.ndarray
-    stored_detections: int
-    stored_frames: int
-    linked: int
-    counted: int
     load: float
     """The machine's 1-minute load average at the end of the run (other work shares the cores)."""
+    stored_detections: int = 0
+    stored_frames: int = 0
+    linked: int = 0
+    counted: int = 0
+    """What the store holds afterwards (vimantic's runs only: a floor is not asked)."""
 
     @property
     def lost(self) -> int:
@@ -219,16 +230,18 @@ class RunReport:
         return self.counted - self.linked
 
 
-def measure(robots: int, seconds: float, workers: int | None = None) -> RunReport:
-    """Run `robots` robots for `seconds` against a fresh service and check the store afterwards."""
+def measure(robots: int, seconds: float, workers: int | None = None, floor: str | None = None) -> RunReport:
+    """Run `robots` robots for `seconds` against a fresh service and check the store afterwards (or, with `floor`,
+    against `bench.ack_floor` in that mode, unchecked)."""
     context = multiprocessing.get_context("spawn")
     workers = workers or min(robots, 4)
     frames = int(seconds * RATE_HZ)
     with tempfile.TemporaryDirectory(prefix="vimantic-bench-robots-") as tmp:
-        server, url = _start_service(Path(tmp) / "store")
+        server, url = _start_service(Path(tmp) / "store", floor)
         try:
-            with httpx.Client(base_url=url, timeout=60) as http:
-                http.put("/maps/bench", json=LAYOUT).raise_for_status()
+            if floor is None:
+                with httpx.Client(base_url=url, timeout=60) as http:
+                    http.put("/maps/bench", json=LAYOUT).raise_for_status()
             ready, results = context.Queue(), context.Queue()
             go, start = context.Event(), context.Value("d", 0.0)
             shares = [list(range(robots))[w::workers] for w in range(workers)]
@@ -246,9 +259,12 @@ def measure(robots: int, seconds: float, workers: int | None = None) -> RunRepor
             elapsed = time.time() - start.value
             for process in processes:
                 process.join(30)
-            with httpx.Client(base_url=url, timeout=60) as http:
-                counts = _select(http, COUNTS)
-                fused = _select(http, FUSED)
+            stored: dict[str, int] = {}
+            if floor is None:
+                with httpx.Client(base_url=url, timeout=60) as http:
+                    counts, fused = _select(http, COUNTS), _select(http, FUSED)
+                stored = {"stored_detections": int(counts["detections"]), "stored_frames": int(counts["frames"]),
+                          "linked": int(fused["linked"]), "counted": int(fused["counted"])}
         finally:
             _stop_service(server)
     latencies = np.array([t for r in reports for t in r.latencies]) * 1e3
@@ -262,11 +278,8 @@ def measure(robots: int, seconds: float, workers: int | None = None) -> RunRepor
         reconnects=sum(r.reconnects for r in reports),
         late=sum(r.late for r in reports),
         latencies=latencies,
-        stored_detections=int(counts["detections"]),
-        stored_frames=int(counts["frames"]),
-        linked=int(fused["linked"]),
-        counted=int(fused["counted"]),
         load=os.getloadavg()[0],
+        **stored,
     )
 
 
@@ -306,5 +319,14 @@ def run(quick: bool) -> list[Result]:
             Result(TOPIC, f"{label}: lost + duplicated detections", float(r.lost + r.duplicated), "detections", target="0",
                    note=f"{r.lost} lost, {r.duplicated} duplicated; stored {r.stored_detections} detections in {r.stored_frames} frames of "
                         f"{r.sent} sent; {r.duplicate_acks} duplicate acks")
+        )
+    many = reports[-1]
+    for floor, what in (("ack", "parsing and acknowledging only"), ("store", "parsing, committing vimantic's statements, acknowledging")):
+        f = measure(many.robots, seconds, floor=floor)
+        p50, p99 = (float(np.percentile(f.latencies, q)) for q in (50, 99))
+        results.append(
+            Result(TOPIC, f"{many.robots} robots: p99 ack latency against a floor", float(np.percentile(many.latencies, 99)), "ms",
+                   peer=f"floor: {what}", peer_value=p99, higher_is_better=False,
+                   note=f"the floor's p50 {p50:.1f} ms, max {f.latencies.max():.0f} ms, {f.acked}/{f.sent} acked (bench/ack_floor.py --mode {floor})")
         )
     return results
