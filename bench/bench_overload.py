@@ -7,6 +7,9 @@ Against one `vimantic serve` process over an on-disk store (harness: `bench/over
   5 s deadline, and `/healthz` is polled every 50 ms.
 The robots send in phase (all 50 frames at the same instant, every period: the worst case, and the target's rows);
 the last two phases run again with the robots' phases spread over the period, as independent cameras' would be.
+Then the first two phases run against the store's floor (`bench/ack_floor.py --mode store`: a server on the same
+stack that only parses each frame and commits the statements vimantic writes for it), which tells how much of the
+in-phase burst's latency any service writing these statements to Oxigraph pays on this machine.
 A warm-up robot runs first (the first write to a map loads its state and its live reasoning, seconds that
 belong to no phase). Latency is from sending a message to receiving its `{"ack": seq}` (the ack comes after the commit). The
 target (issue 8): with the runaway query and 50 robots, ingest p99 ≤ 2× its unloaded value, i.e. a ratio
@@ -49,6 +52,12 @@ def run(quick: bool) -> list[Result]:
             with RunawayQueries(server.url, DEADLINE) as runaway_spread:
                 spread_loaded = asyncio.run(swarm(server.url, MAP, robots=ROBOTS, messages=messages, rate_hz=RATE_HZ, prefix="spread-loaded", in_phase=False))
                 runaway_spread.stopping.set()
+    with tempfile.TemporaryDirectory(prefix="vimantic-overload-floor-") as tmp:
+        with ServerProcess(Path(tmp) / "store", program=("bench.ack_floor", "--mode", "store")) as floor:
+            floor_unloaded = asyncio.run(swarm(floor.url, MAP, robots=1, messages=messages * 2, rate_hz=RATE_HZ, prefix="alone"))
+            floor_crowd = asyncio.run(swarm(floor.url, MAP, robots=ROBOTS, messages=messages, rate_hz=RATE_HZ, prefix="crowd"))
+    floor_base_p99 = percentile(floor_unloaded.latencies, 0.99) * 1000
+    floor_crowd_p99 = percentile(floor_crowd.latencies, 0.99) * 1000
     base_p99 = percentile(unloaded.latencies, 0.99) * 1000
     crowd_p99 = percentile(crowd.latencies, 0.99) * 1000
     loaded_p99 = percentile(loaded.latencies, 0.99) * 1000
@@ -75,6 +84,11 @@ def run(quick: bool) -> list[Result]:
         Result(
             TOPIC, f"ingest ack p99, {ROBOTS} robots, phases spread + runaway query", spread_loaded_p99, "ms", peer="unloaded p99",
             peer_value=base_p99, higher_is_better=False, note=f"without the query: {spread_p99:.1f} ms",
+        ),
+        Result(
+            TOPIC, f"the store's floor: ingest ack p99, {ROBOTS} robots in phase", floor_crowd_p99, "ms", peer="the floor, 1 robot",
+            peer_value=floor_base_p99, higher_is_better=False,
+            note="bench/ack_floor.py --mode store: parse, commit vimantic's statements, ack; no query",
         ),
         Result(
             TOPIC, "/healthz p99 during the load", percentile(health_times, 0.99) * 1000, "ms", higher_is_better=False,

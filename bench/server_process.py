@@ -19,23 +19,29 @@ def free_port() -> int:
         return int(sock.getsockname()[1])
 
 
-class ServerProcess:
-    """`python -m vimantic serve --data DIR` on a free loopback port; a context manager."""
+VIMANTIC = ("vimantic", "serve", "--log-level", "warning")
 
-    def __init__(self, data: Path, *extra: str) -> None:
+
+class ServerProcess:
+    """`python -m vimantic serve --data DIR` on a free loopback port; a context manager. `program` names another
+    module (and its first arguments) that takes `--data` and `--port` and answers `/healthz`, such as a floor of
+    `bench.ack_floor`."""
+
+    def __init__(self, data: Path, *extra: str, program: tuple[str, ...] = VIMANTIC) -> None:
         self.data = data
+        self.program = program
         self.port = free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.extra = extra
         self.process: subprocess.Popen[bytes] | None = None
 
     def __enter__(self) -> ServerProcess:
-        command = [sys.executable, "-m", "vimantic", "serve", "--data", str(self.data), "--port", str(self.port), "--log-level", "warning", *self.extra]
+        command = [sys.executable, "-m", *self.program, "--data", str(self.data), "--port", str(self.port), *self.extra]
         self.process = subprocess.Popen(command, stdout=subprocess.DEVNULL, env={**os.environ, "PYTHONUNBUFFERED": "1"})
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
             if self.process.poll() is not None:
-                raise RuntimeError(f"vimantic serve exited with {self.process.returncode}")
+                raise RuntimeError(f"{' '.join(self.program)} exited with {self.process.returncode}")
             try:
                 if httpx.get(self.url + "/healthz", timeout=1).status_code == 200:
                     return self
@@ -43,7 +49,7 @@ class ServerProcess:
                 time.sleep(0.05)
         self.process.kill()  # never leave a server behind to skew the next measurements
         self.process.wait()
-        raise RuntimeError("vimantic serve did not answer /healthz within 60 s")
+        raise RuntimeError(f"{' '.join(self.program)} did not answer /healthz within 60 s")
 
     def wait_reasoned(self, *, timeout: float = 300.0) -> float:
         """Wait until live reasoning has caught up with every committed change (`/healthz` says no reasoning job is
