@@ -98,15 +98,14 @@ _ANNOTATIONS = frozenset(
 def _closed(canonical_source: list[Triple3], digest: str, cache: Path | None) -> _Closed:
     """owlrl's closure of an ontology (in canonical labels): read from `cache` when it holds it, else computed (and
     kept there)."""
-    key = None if cache is None else tbox_cache.cache_key(digest)
-    if cache is not None and key is not None:
-        kept = tbox_cache.read(cache, key)
-        if kept is not None:
-            log.info("read the T-box closure from %s", cache)
-            return _Closed(*kept)
+    key = tbox_cache.cache_key(digest)
+    kept = None if cache is None else tbox_cache.read(cache, key)
+    if kept is not None:
+        log.info("read the T-box closure from %s", cache)
+        return _Closed(*kept)
     log.info("closing the T-box with owlrl (%d statements)", len(canonical_source))
     closed = _owlrl_closure(canonical_source)
-    if cache is not None and key is not None:
+    if cache is not None:
         tbox_cache.write(cache, key, closed.closure, closed.errors)
     return closed
 

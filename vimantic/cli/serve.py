@@ -6,6 +6,7 @@ import ipaddress
 import logging
 import signal
 import sys
+from enum import Enum
 from pathlib import Path
 
 import typer
@@ -20,6 +21,17 @@ from vimantic.config import Settings, default_data_dir
 from vimantic.server import uvicorn_server
 from vimantic.service import Service
 
+class LogLevel(str, Enum):
+    """uvicorn's log levels (`trace` is below `debug`)."""
+
+    critical = "critical"
+    error = "error"
+    warning = "warning"
+    info = "info"
+    debug = "debug"
+    trace = "trace"
+
+
 THREAD_SWITCH_SECONDS = 0.001
 """How long a thread may hold the interpreter while others wait (`sys.setswitchinterval`; Python's default: 5 ms)."""
 
@@ -31,7 +43,7 @@ def serve(
     token_file: Path | None = typer.Option(None, "--token-file", help="File holding the bearer token writes need (else $VIMANTIC_TOKEN)."),
     max_body: int = typer.Option(8 * 1024 * 1024, "--max-body", min=1024, help="Largest request body, bytes."),
     query_timeout: float = typer.Option(10.0, "--query-timeout", min=0.01, help="Deadline of every SPARQL query, seconds."),
-    log_level: str = typer.Option("info", "--log-level"),
+    log_level: LogLevel = typer.Option(LogLevel.info, "--log-level", case_sensitive=False, help="uvicorn's and the service's own records."),
     store: str | None = typer.Option(
         None, "--store", help="Keep the maps in a remote store instead of --data: an Oxigraph server's base URL (`oxigraph serve`)."
     ),
@@ -50,7 +62,7 @@ def serve(
 ) -> None:
     """Serve the vimantic API (OpenAPI docs at /docs)."""
     data_dir = data or default_data_dir()
-    show_logs(log_level)
+    show_logs(log_level.value)
     try:
         settings = Settings.from_environment(
             token_file=token_file, data_dir=data_dir, host=host, port=port, max_body_bytes=max_body, query_timeout=query_timeout,
@@ -82,7 +94,7 @@ def serve(
     service.reasoning = LiveReasoning(service.kb, service.ingestion, process=True)
     heap = HeapFreezer().start()  # short collections however large the maps grow (see kb.heap)
     try:
-        uvicorn_server(service, settings, log_level=log_level).run()
+        uvicorn_server(service, settings, log_level=log_level.value).run()
     except KeyboardInterrupt:
         pass
     finally:
@@ -101,9 +113,12 @@ def show_logs(level: str) -> None:
     numeric = logging.DEBUG if level.lower() == "trace" else logging.getLevelNamesMapping().get(level.upper(), logging.INFO)
     handler = logging.StreamHandler()
     handler.setFormatter(uvicorn.logging.DefaultFormatter("%(levelprefix)s %(name)s: %(message)s", use_colors=False))
+    handler.set_name("vimantic serve")
     for name in SERVICE_LOGGERS:
         logger = logging.getLogger(name)
         logger.setLevel(numeric)
+        for old in [h for h in logger.handlers if h.get_name() == "vimantic serve"]:
+            logger.removeHandler(old)  # called again in one process (a test): one handler, not two
         logger.addHandler(handler)
 
 

@@ -97,6 +97,8 @@ def test_bad_input_exits_2_with_a_message(tmp_path: Path, recording: tuple[Path,
     assert run("find", "anto", "bottel", "--from", "0,0", "--data", data).returncode == 2
     assert run("find", "anto", "bottle", "--from", "zero", "--data", data).returncode == 2
     assert run("query", "anto", "SELEC nothing", "--data", data).returncode == 2
+    chatty = run("serve", "--data", data, "--port", "0", "--log-level", "chatty")  # was a KeyError inside uvicorn
+    assert chatty.returncode == 2 and "'chatty' is not one of" in chatty.stderr and "Traceback" not in chatty.stderr
 
 
 def test_commands_run_against_a_server_too(server: RunningServer, recording: tuple[Path, Path]) -> None:
