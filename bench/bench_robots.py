@@ -26,10 +26,6 @@ import asyncio
 import math
 import multiprocessing
 import os
-import signal
-import socket
-import subprocess
-import sys
 import tempfile
 import time
 from dataclasses import dataclass, field
@@ -40,6 +36,7 @@ import httpx
 import numpy as np
 
 from bench.common import Result
+from bench.server_process import VIMANTIC, ServerProcess
 
 TOPIC = "robots"
 RATE_HZ = 10.0
@@ -71,46 +68,6 @@ FUSED = """PREFIX vm: <https://w3id.org/vimantic/ontology#>
 SELECT (COUNT(?d) AS ?linked) (SUM(COALESCE(?n, 0)) AS ?counted) WHERE {
   GRAPH <https://w3id.org/vimantic/map/bench> { { ?d vm:isPartOf ?o } UNION { ?o vm:nDetections ?n } }
 }"""
-
-
-# --------------------------------------------------------------------------- the service process
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
-
-
-def _start_service(data_dir: Path, floor: str | None = None) -> tuple[subprocess.Popen[bytes], str]:
-    """`vimantic serve --data DIR` (or with `floor`, `python -m bench.ack_floor --mode FLOOR`) in its own process, on a
-    free loopback port; returns it and its URL."""
-    port = _free_port()
-    if floor is None:
-        command = [sys.executable, "-m", "vimantic", "serve", "--data", str(data_dir), "--port", str(port), "--log-level", "warning"]
-    else:
-        command = [sys.executable, "-m", "bench.ack_floor", "--mode", floor, "--data", str(data_dir), "--port", str(port)]
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 60
-    while True:
-        try:
-            if httpx.get(f"{url}/healthz", timeout=5).status_code == 200:
-                return process, url
-        except httpx.TransportError:
-            pass
-        if process.poll() is not None or time.monotonic() > deadline:
-            process.kill()
-            raise RuntimeError(f"vimantic serve did not come up: {process.communicate()[1].decode()[-2000:]}")
-        time.sleep(0.1)
-
-
-def _stop_service(process: subprocess.Popen[bytes]) -> None:
-    """SIGTERM: uvicorn shuts down gracefully and the store is closed."""
-    process.send_signal(signal.SIGTERM)
-    try:
-        process.communicate(timeout=60)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.communicate()
 
 
 # --------------------------------------------------------------------------- the robots' processes
@@ -237,8 +194,9 @@ def measure(robots: int, seconds: float, workers: int | None = None, floor: str 
     workers = workers or min(robots, 4)
     frames = int(seconds * RATE_HZ)
     with tempfile.TemporaryDirectory(prefix="vimantic-bench-robots-") as tmp:
-        server, url = _start_service(Path(tmp) / "store", floor)
-        try:
+        program = VIMANTIC if floor is None else ("bench.ack_floor", "--mode", floor)
+        with ServerProcess(Path(tmp) / "store", program=program) as server:
+            url = server.url
             if floor is None:
                 with httpx.Client(base_url=url, timeout=60) as http:
                     http.put("/maps/bench", json=LAYOUT).raise_for_status()
@@ -265,8 +223,6 @@ def measure(robots: int, seconds: float, workers: int | None = None, floor: str 
                     counts, fused = _select(http, COUNTS), _select(http, FUSED)
                 stored = {"stored_detections": int(counts["detections"]), "stored_frames": int(counts["frames"]),
                           "linked": int(fused["linked"]), "counted": int(fused["counted"])}
-        finally:
-            _stop_service(server)
     latencies = np.array([t for r in reports for t in r.latencies]) * 1e3
     return RunReport(
         robots=robots,

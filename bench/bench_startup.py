@@ -17,6 +17,7 @@ from pathlib import Path
 
 from bench.common import Result
 from bench.server_process import ServerProcess
+from kb.store import cache_dir_of
 
 TOPIC = "startup"
 
@@ -35,7 +36,7 @@ def run(quick: bool) -> list[Result]:
             data = Path(tmp) / f"store{round_}"
             first.append(_start(data))
             restart.append(_start(data))
-            shutil.rmtree(data.parent / f"{data.name}.cache")
+            shutil.rmtree(cache_dir_of(data))
             uncached.append(_start(data))
     restart_s, uncached_s = statistics.median(restart), statistics.median(uncached)
     return [

@@ -67,7 +67,7 @@ class KnowledgeBase:
     def cache_dir(self) -> Path | None:
         """A directory beside an on-disk store for what can be computed again from it (the T-box's closure), so that
         the next process need not; None for an in-memory or remote store."""
-        return None if self.path is None else self.path.parent / f"{self.path.name}.cache"
+        return None if self.path is None else cache_dir_of(self.path)
 
     @classmethod
     def open(cls, path: Path | str | None) -> KnowledgeBase:
@@ -188,6 +188,11 @@ def python_value(term: Any) -> Any:
         convert = _converter(term.datatype.value)
         return term.value if convert is None else convert(term.value)
     return str(term)
+
+
+def cache_dir_of(store_path: Path) -> Path:
+    """`KnowledgeBase.cache_dir` of the store at `store_path`: its sibling `<name>.cache`."""
+    return store_path.parent / f"{store_path.name}.cache"
 
 
 def _boolean(text: str) -> bool:

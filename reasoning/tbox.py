@@ -98,19 +98,20 @@ _ANNOTATIONS = frozenset(
 def _closed(canonical_source: list[Triple3], digest: str, cache: Path | None) -> _Closed:
     """owlrl's closure of an ontology (in canonical labels): read from `cache` when it holds it, else computed (and
     kept there)."""
+    if cache is None:
+        return _owlrl_closure(canonical_source)
     key = tbox_cache.cache_key(digest)
-    kept = None if cache is None else tbox_cache.read(cache, key)
+    kept = tbox_cache.read(cache, key)
     if kept is not None:
         log.info("read the T-box closure from %s", cache)
         return _Closed(*kept)
-    log.info("closing the T-box with owlrl (%d statements)", len(canonical_source))
     closed = _owlrl_closure(canonical_source)
-    if cache is not None:
-        tbox_cache.write(cache, key, closed.closure, closed.errors)
+    tbox_cache.write(cache, key, closed.closure, closed.errors)
     return closed
 
 
 def _owlrl_closure(triples: list[Triple3]) -> _Closed:
+    log.info("closing the T-box with owlrl (%d statements)", len(triples))
     annotations = [t for t in triples if t[1] in _ANNOTATIONS and is_literal(t[2])]
     graph = rdflib_graph(t for t in triples if not (t[1] in _ANNOTATIONS and is_literal(t[2])))
     owlrl.DeductiveClosure(owlrl.OWLRL_Semantics).expand(graph)

@@ -7,6 +7,9 @@ import os
 import subprocess
 import sys
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 
 import httpx
@@ -114,29 +117,46 @@ def test_commands_run_against_a_server_too(server: RunningServer, recording: tup
     assert unreachable.returncode == 2 and "cannot reach" in unreachable.stderr
 
 
-def test_serve_runs_the_api_over_an_on_disk_store_that_keeps_the_map(tmp_path: Path) -> None:
+@dataclass
+class Served:
+    url: str
+    returncode: int | None = None
+    logged: str = ""
+
+
+@contextmanager
+def serving(data: Path, log_level: str = "warning") -> Iterator[Served]:
+    """`vimantic serve --data DATA` until `/healthz` says it serves the on-disk store; stopped with SIGTERM on leaving,
+    after which its exit code and what it logged are known."""
     sock = bound_socket("127.0.0.1", 0)
     port = sock.getsockname()[1]
     sock.close()
-    data = tmp_path / "store"
-    process = subprocess.Popen([VIMANTIC, "serve", "--data", str(data), "--port", str(port), "--log-level", "warning"], stdout=subprocess.DEVNULL)
+    process = subprocess.Popen([VIMANTIC, "serve", "--data", str(data), "--port", str(port), "--log-level", log_level],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    served = Served(f"http://127.0.0.1:{port}")
     try:
-        url = f"http://127.0.0.1:{port}"
         deadline = time.monotonic() + 60
         while True:
             try:
-                if httpx.get(url + "/healthz", timeout=1).json()["store"] == "disk":
+                if httpx.get(served.url + "/healthz", timeout=1).json()["store"] == "disk":
                     break
             except httpx.TransportError:
                 if time.monotonic() > deadline or process.poll() is not None:
                     raise
                 time.sleep(0.05)
-        assert httpx.put(url + "/maps/anto", json=TWO_ROOMS).status_code == 201
-        assert httpx.post(url + "/maps/anto/ingest", json=[detections_message(1, detection()), detections_message(2, detection())]).json()["accepted"] == 2
+        yield served
     finally:
         process.terminate()
-        process.wait(30)
-    assert process.returncode == 0
+        _, served.logged = process.communicate(timeout=30)
+        served.returncode = process.returncode
+
+
+def test_serve_runs_the_api_over_an_on_disk_store_that_keeps_the_map(tmp_path: Path) -> None:
+    data = tmp_path / "store"
+    with serving(data) as served:
+        assert httpx.put(served.url + "/maps/anto", json=TWO_ROOMS).status_code == 201
+        assert httpx.post(served.url + "/maps/anto/ingest", json=[detections_message(1, detection()), detections_message(2, detection())]).json()["accepted"] == 2
+    assert served.returncode == 0
     reopened = KnowledgeBase.open(data)
     assert reopened.select("SELECT (COUNT(*) AS ?n) WHERE { ?o <https://w3id.org/vimantic/ontology#nDetections> 2 }")[0]["n"] == 1
     reopened.close()
@@ -144,26 +164,10 @@ def test_serve_runs_the_api_over_an_on_disk_store_that_keeps_the_map(tmp_path: P
 
 def _serve_until_up_then_stop(data: Path) -> str:
     """Run `vimantic serve --log-level info` until `/healthz` answers, stop it with SIGTERM; returns what it logged."""
-    sock = bound_socket("127.0.0.1", 0)
-    port = sock.getsockname()[1]
-    sock.close()
-    process = subprocess.Popen([VIMANTIC, "serve", "--data", str(data), "--port", str(port), "--log-level", "info"],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    try:
-        deadline = time.monotonic() + 60
-        while True:
-            try:
-                if httpx.get(f"http://127.0.0.1:{port}/healthz", timeout=1).status_code == 200:
-                    break
-            except httpx.TransportError:
-                if time.monotonic() > deadline or process.poll() is not None:
-                    raise
-                time.sleep(0.05)
-    finally:
-        process.terminate()
-        _, logged = process.communicate(timeout=30)
-    assert process.returncode == 0, logged
-    return logged
+    with serving(data, "info") as served:
+        pass
+    assert served.returncode == 0, served.logged
+    return served.logged
 
 
 def test_serve_logs_its_start_up_and_a_restart_reads_the_kept_t_box_closure(tmp_path: Path) -> None:
