@@ -4,8 +4,8 @@
 stack as `vimantic serve` (uvicorn, the sans-I/O websockets protocol, no compression) and speaks enough of its v1
 protocol for `vimantic.client.RobotClient`: a hello, then `{"ack": seq}` for each detections frame.
 - `ack`: parse the frame's JSON and acknowledge it at once (the transport's floor);
-- `store`: also write what vimantic writes for it (the frame, its detections, the objects' counts and the robot's pose,
-  about 54 statement writes) into an on-disk pyoxigraph store, committed in groups by one thread, the same SPARQL
+- `store`: also write what vimantic writes for it (the frame, its detections, the objects' counts and the robot's
+  last-seen time: 48 statement writes for 5 detections from a robot standing still, where vimantic's are 54) into an on-disk pyoxigraph store, committed in groups by one thread, the same SPARQL
   update form as `kb.transaction`, and acknowledge once committed (the store's floor).
 No fusion, no validation, no reasoning: what the robots benchmark measures beyond these is vimantic's own work.
 """
@@ -17,6 +17,7 @@ import asyncio
 import json
 import queue
 import threading
+from dataclasses import dataclass, field
 from typing import Any
 
 import uvicorn
@@ -32,9 +33,19 @@ XSD = "http://www.w3.org/2001/XMLSchema#"
 GRAPH = "<https://w3id.org/vimantic/map/bench>"
 
 
-def _statements(message: dict[str, Any], counts: dict[tuple[str, int], int]) -> tuple[list[str], list[str]]:
+@dataclass
+class _Written:
+    """What the floor last wrote that a later frame replaces."""
+
+    counts: dict[tuple[str, int], int] = field(default_factory=dict)
+    poses: dict[str, tuple[float, float]] = field(default_factory=dict)
+    seen: dict[str, float] = field(default_factory=dict)
+
+
+def _statements(message: dict[str, Any], written: _Written) -> tuple[list[str], list[str]]:
     """(deletes, inserts) for one frame, shaped like vimantic's: a frame node, 6 statements per detection, each
-    object's count replaced, the robot's pose replaced."""
+    object's count replaced, the robot's last-seen time replaced and its pose when it moved (like `kb.transaction`,
+    which writes only the lines that changed)."""
     robot, seq = message["robot"], int(message["seq"])
     base = f"https://w3id.org/vimantic/map/bench/{robot}"
     frame = f"<{base}/frame/{seq}>"
@@ -59,23 +70,25 @@ def _statements(message: dict[str, Any], counts: dict[tuple[str, int], int]) -> 
             f"{node} <{VM}isPartOf> <{base}/object/{index}> .",
         ]
         key = (robot, index)
-        old = counts.get(key, 0)
-        counts[key] = old + 1
+        old = written.counts.get(key, 0)
+        written.counts[key] = old + 1
         obj = f"<{base}/object/{index}>"
         if old:
             deletes.append(f'{obj} <{VM}nDetections> "{old}"^^<{XSD}integer> .')
         inserts.append(f'{obj} <{VM}nDetections> "{old + 1}"^^<{XSD}integer> .')
-    pose = message["robot_pose"]
     robot_node = f"<{base}>"
-    previous = counts.get((robot, -1))
-    for axis in ("x", "y"):
-        if previous is not None:
-            deletes.append(f'{robot_node} <{VM}{axis}> "{previous}"^^<{XSD}double> .')
-        inserts.append(f'{robot_node} <{VM}{axis}> "{pose[axis]}"^^<{XSD}double> .')
-    if previous is not None:
-        deletes.append(f'{robot_node} <{VM}lastSeen> "{previous}"^^<{XSD}double> .')
+    pose = (message["robot_pose"]["x"], message["robot_pose"]["y"])
+    moved_from = written.poses.get(robot)
+    if pose != moved_from:
+        for axis, value, before in zip("xy", pose, moved_from or (None, None)):
+            if before is not None:
+                deletes.append(f'{robot_node} <{VM}{axis}> "{before}"^^<{XSD}double> .')
+            inserts.append(f'{robot_node} <{VM}{axis}> "{value}"^^<{XSD}double> .')
+        written.poses[robot] = pose
+    if robot in written.seen:
+        deletes.append(f'{robot_node} <{VM}lastSeen> "{written.seen[robot]}"^^<{XSD}double> .')
     inserts.append(f'{robot_node} <{VM}lastSeen> "{message["stamp"]}"^^<{XSD}double> .')
-    counts[(robot, -1)] = message["stamp"]
+    written.seen[robot] = message["stamp"]
     return deletes, inserts
 
 
@@ -85,7 +98,7 @@ class Committer:
     def __init__(self, store: Store) -> None:
         self.store = store
         self.jobs: queue.Queue[tuple[dict[str, Any], Any]] = queue.Queue()
-        self.counts: dict[tuple[str, int], Any] = {}
+        self.written = _Written()
         threading.Thread(target=self._run, daemon=True).start()
 
     def _run(self) -> None:
@@ -99,7 +112,7 @@ class Committer:
             deletes: list[str] = []
             inserts: list[str] = []
             for message, _ in group:
-                d, i = _statements(message, self.counts)
+                d, i = _statements(message, self.written)
                 deletes += d
                 inserts += i
             operations = []
