@@ -13,11 +13,14 @@ linked to them). Target from issue 3: 50 robots, p99 ≤ 50 ms, none lost, none 
 The 2-core machine runs the service and the robots' processes at once, so the robots' own CPU use is part of
 the latency measured; `late` in the notes counts frames the robot itself sent over 20 ms behind schedule.
 
-Two floors are measured beside vimantic at 50 robots, with the same robots (`bench/ack_floor.py`): a server on the
-same stack that only parses each frame and acknowledges it, and one that also commits the statements vimantic writes
-for a frame (about 54, in groups, one thread, the same SPARQL update form) before acknowledging. Neither fuses,
-validates nor reasons: what vimantic adds above the second is its own work, and what the second needs is the least
-that these statements in an on-disk Oxigraph store cost on this machine.
+Four floors are measured beside vimantic at 50 robots, with the same robots (`bench/ack_floor.py`): a server on the
+same stack that only parses each frame and acknowledges it; one that also commits the statements vimantic writes
+for a frame (about 54, in groups, one thread, the same SPARQL update form) before acknowledging; one that commits
+in the same update the entailments vimantic's reasoner writes for the frame too (42 more for 5 detections); and one
+that bulk-loads those entailments beside the commits, as vimantic's reasoner does with its large jobs. None fuses,
+validates nor reasons: the last two are the least that all of vimantic's statements cost in an on-disk Oxigraph
+store on this machine, where the store commits one transaction at a time. Each floor reports its committing
+thread's CPU per statement and how much of the run it was busy.
 """
 
 from __future__ import annotations
@@ -177,6 +180,8 @@ class RunReport:
     linked: int = 0
     counted: int = 0
     """What the store holds afterwards (vimantic's runs only: a floor is not asked)."""
+    floor_stats: dict[str, float] = field(default_factory=dict)
+    """A floor's own account of its committing thread (`GET /stats` of `bench.ack_floor`)."""
 
     @property
     def lost(self) -> int:
@@ -217,8 +222,10 @@ def measure(robots: int, seconds: float, workers: int | None = None, floor: str 
             elapsed = time.time() - start.value
             for process in processes:
                 process.join(30)
-            stored: dict[str, int] = {}
-            if floor is None:
+            stored: dict[str, Any] = {}
+            if floor is not None:
+                stored["floor_stats"] = httpx.get(url + "/stats", timeout=60).json()
+            else:
                 with httpx.Client(base_url=url, timeout=60) as http:
                     counts, fused = _select(http, COUNTS), _select(http, FUSED)
                 stored = {"stored_detections": int(counts["detections"]), "stored_frames": int(counts["frames"]),
@@ -277,12 +284,24 @@ def run(quick: bool) -> list[Result]:
                         f"{r.sent} sent; {r.duplicate_acks} duplicate acks")
         )
     many = reports[-1]
-    for floor, what in (("ack", "parsing and acknowledging only"), ("store", "parsing, committing vimantic's statements, acknowledging")):
+    floors = (
+        ("ack", "parsing and acknowledging only"),
+        ("store", "parsing, committing vimantic's statements, acknowledging"),
+        ("entailed", "parsing, committing vimantic's statements and their entailments, acknowledging"),
+        ("aside", "the same, the entailments bulk-loaded beside the commits as vimantic's reasoner does"),
+    )
+    for floor, what in floors:
         f = measure(many.robots, seconds, floor=floor)
         p50, p99 = (float(np.percentile(f.latencies, q)) for q in (50, 99))
+        committed = ""
+        if f.floor_stats.get("statements"):
+            s = f.floor_stats
+            committed = (f"; its committer: {s['statements'] / f.seconds:,.0f} statements/s, {s['commit_cpu_s'] * 1e6 / s['statements']:.0f} µs CPU each, "
+                         f"busy {s['commit_wall_s'] / f.seconds:.2f} of the run")
         results.append(
             Result(TOPIC, f"{many.robots} robots: p99 ack latency against a floor", float(np.percentile(many.latencies, 99)), "ms",
                    peer=f"floor: {what}", peer_value=p99, higher_is_better=False,
-                   note=f"the floor's p50 {p50:.1f} ms, max {f.latencies.max():.0f} ms, {f.acked}/{f.sent} acked (bench/ack_floor.py --mode {floor})")
+                   note=f"the floor's p50 {p50:.1f} ms, max {f.latencies.max():.0f} ms, {f.acked}/{f.sent} acked in {f.seconds:.1f} s{committed} "
+                        f"(bench/ack_floor.py --mode {floor})")
         )
     return results
