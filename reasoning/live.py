@@ -59,6 +59,11 @@ if TYPE_CHECKING:  # reasoning reads the ingestion's feed; it needs nothing else
 
 log = logging.getLogger(__name__)
 
+PACE_STATEMENTS = 500
+"""New entailments per transaction when a job has more (about 15 ms of commit under load; see `LiveReasoning._pace`)."""
+PACE_SECONDS = 3.0
+"""How long a job's entailments go in such transactions before the rest is bulk-loaded (when many are left)."""
+
 T = TypeVar("T")
 
 
@@ -287,11 +292,14 @@ class LiveReasoning:
         The write job only merges `out` (it reads nothing), so it may run while earlier groups commit. If its commit
         fails, the mirror is ahead of the store: the map is reloaded by the next job, queued at once.
 
-        Many new entailments (a busy map's job covers seconds of frames: 50 robots' gave 14k-176k statements) are
-        bulk-loaded here, in the reasoner's thread, beside the writer's queue: in the job's write they held every
-        robot's commit behind them for up to 1.2 s. They are about subjects that lost nothing (`_write_delta`), and
-        only this thread writes the inferred graphs: once this reasoner's earlier writes are committed, nothing
-        queued can delete them."""
+        More new entailments than `PACE_STATEMENTS` go first in transactions of that many, one after the other (see
+        `_pace`), so that no robot's commit waits behind thousands of them. What is left after `PACE_SECONDS` (a
+        batch import's job covers 20,000 or more), if many, is bulk-loaded here, in the reasoner's thread, beside the
+        writer's queue: in the job's write they held every robot's commit behind them for up to 1.2 s. They are about
+        subjects that lost nothing (`_write_delta`), and only this thread writes the inferred graphs: once this
+        reasoner's earlier writes are committed, nothing queued can delete them."""
+        if out.append_count > PACE_STATEMENTS:
+            self._pace(map_id, out)
         if out.append_count >= self.kb.writer.bulk_threshold:
             if self._last_write is not None:
                 futures.wait([self._last_write])  # its deletes must not land after these
@@ -314,6 +322,41 @@ class LiveReasoning:
         written = self.kb.writer.submit(merge, rollback=lambda: self._invalidated(map_id), overlap=True)
         self._last_write = written  # type: ignore[assignment]
         return written
+
+    def _pace(self, map_id: str, out: ChangeSet) -> None:
+        """Commit `out`'s appends `PACE_STATEMENTS` at a time, each chunk once the one before is committed, until fewer
+        than that are left, or, after `PACE_SECONDS`, as many as the writer bulk-loads; what is left stays in `out`.
+
+        A bulk load makes RocksDB flush its memtable and stalls every commit beside it (with 10 robots, commits of
+        130 statements took 180-315 ms during the loads, with 3 ms of CPU), and a few thousand entailments in one
+        transaction hold the robots' frames of that group as long (75-139 ms). A chunk adds about 10 ms to one
+        group. Waiting here paces the reasoner too: while its writes lag, its next job gathers more changes.
+
+        Raises:
+            StoreUnavailable, OSError, RuntimeError: a chunk's commit failed; the map is reloaded at the next job.
+        """
+        deadline = time.monotonic() + PACE_SECONDS
+        lines = [(graph, line) for graph, block in out.appends.items() for line in block]
+        done = 0
+        try:
+            if self._last_write is not None:
+                futures.wait([self._last_write])  # in order after the earlier writes
+            bulk = self.kb.writer.bulk_threshold
+            while (left := len(lines) - done) > PACE_STATEMENTS and (left < bulk or time.monotonic() < deadline):
+                chunk = ChangeSet()
+                for graph, line in lines[done : done + PACE_STATEMENTS]:
+                    chunk.appends.setdefault(graph, {})[line] = None
+                self.kb.writer.submit(_merging(chunk), overlap=True).result()
+                done += PACE_STATEMENTS
+        except Exception:
+            self._maps.pop(map_id, None)  # the mirror is ahead of the store: reload at the next job
+            self._invalidated(map_id)
+            raise
+        finally:
+            self._last_write = None
+        out.appends.clear()
+        for graph, line in lines[done:]:
+            out.appends.setdefault(graph, {})[line] = None
 
     def _relayed(self, work: Future[Future[T]]) -> Future[T]:
         """A future of `work`'s write (what `settled` waits for, like a scheduled job)."""
@@ -437,6 +480,15 @@ def _write_delta(changes: ChangeSet, graph: str, added: set[Triple3], removed: s
         touched = {t[0] for t in removed}
         changes.insert(graph, [f"{s} {p} {o} ." for s, p, o in added if s in touched])
         changes.append(graph, [f"{s} {p} {o} ." for s, p, o in added if s not in touched])
+
+
+def _merging(chunk: ChangeSet) -> Callable[[ChangeSet], None]:
+    """A writer job that adds `chunk` to its group's changes."""
+
+    def job(changes: ChangeSet) -> None:
+        changes.merge(chunk)
+
+    return job
 
 
 def _relay(done: Future[Future[T]], proxy: Future[T]) -> None:

@@ -14,6 +14,7 @@ from kb.changes import ChangeSet
 from kb.iris import MapIris
 from ingest.parse import parse_body
 from reasoning import LiveReasoning, reason_map
+from reasoning import live as live_module
 from tests.helpers import detection, detections_message, eventually, ndjson
 from tests.reasoning.builders import PLACES, new_map, see
 from vimantic.service import Service
@@ -90,26 +91,27 @@ def test_the_incrementally_kept_graph_equals_a_full_rebuild(service: Service, li
     assert inferred(service, iris) == reason_map(service.kb, "home").output()
 
 
-def test_a_large_batch_whose_entailments_are_bulk_loaded_equals_a_full_rebuild(service: Service, live: LiveReasoning) -> None:
-    # 600 detections entail thousands of statements about the new detections: the reasoner bulk-loads those itself,
-    # beside the writer's queue, before the transaction that moves the rooms' categories; then an object removal
-    # retracts some of them.
-    iris = new_map(service)
-    loads: list[str] = []
-    threads: list[str] = []
-    store = service.kb.store
-    original = store.bulk_load
+class CountingStore:
+    """The writer's store, noting each bulk load (with its thread) and each update that writes an inferred graph."""
 
-    class Counting:
-        def __getattr__(self, name: str) -> object:
-            return getattr(store, name)
+    def __init__(self, store: object) -> None:
+        self.store = store
+        self.loads: list[tuple[str, str]] = []
+        self.updates: list[str] = []
 
-        def bulk_load(self, data: str, **kwargs: object) -> None:
-            loads.append(data)
-            threads.append(threading.current_thread().name)
-            original(data, **kwargs)
+    def __getattr__(self, name: str) -> object:
+        return getattr(self.store, name)
 
-    service.kb.writer._transactions.store = Counting()  # type: ignore[assignment]
+    def bulk_load(self, data: str, **kwargs: object) -> None:
+        self.loads.append((data, threading.current_thread().name))
+        self.store.bulk_load(data, **kwargs)  # type: ignore[attr-defined]
+
+    def update(self, sparql: str, **kwargs: object) -> None:
+        self.updates.append(sparql)
+        self.store.update(sparql, **kwargs)  # type: ignore[attr-defined]
+
+
+def six_hundred_detections(service: Service) -> None:
     messages = [
         detections_message(seq, *(detection(label, x, y, size[2] / 2, size=size) for label, (x, y, size) in
                                   (("toilet", PLACES["toilet"]), ("sink", PLACES["sink"]), ("bed", PLACES["bed"]))),
@@ -118,11 +120,54 @@ def test_a_large_batch_whose_entailments_are_bulk_loaded_equals_a_full_rebuild(s
     ]
     parsed, rejected = parse_body(ndjson(*messages))
     service.ingestion.ingest("home", parsed, rejected=rejected).result()
+
+
+def inferred_lines_of(update: str, iris: MapIris) -> int:
+    """How many statements of the inferred graph's block an update inserts."""
+    marker = f"GRAPH <{iris.inferred}> {{\n"
+    if marker not in update:
+        return 0
+    block = update.split(marker, 1)[1].split("\n}", 1)[0]
+    return len(block.splitlines())
+
+
+def test_a_large_batch_whose_entailments_are_bulk_loaded_equals_a_full_rebuild(
+    service: Service, live: LiveReasoning, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # 600 detections entail thousands of statements about the new detections. With no time to pace them in small
+    # transactions, the reasoner bulk-loads them itself, beside the writer's queue, before the transaction that moves
+    # the rooms' categories; then an object removal retracts some of them.
+    monkeypatch.setattr(live_module, "PACE_SECONDS", 0.0)
+    iris = new_map(service)
+    counting = service.kb.writer._transactions.store = CountingStore(service.kb.store)  # type: ignore[assignment]
+    six_hundred_detections(service)
     live.settled().result()
-    inferred_loads = [name for data, name in zip(loads, threads) if f"<{iris.inferred}>" in data]
+    inferred_loads = [name for data, name in counting.loads if f"<{iris.inferred}>" in data]
     assert inferred_loads, "the entailments of 600 detections are bulk-loaded"
     assert all(name.startswith("vimantic-reasoning") for name in inferred_loads), inferred_loads
     assert has_type(service, iris, "bath", "ContainsConfirmedToilet")
+    assert inferred(service, iris) == reason_map(service.kb, "home").output()
+    service.ingestion.delete_object("home", 1).result()
+    live.settled().result()
+    assert inferred(service, iris) == reason_map(service.kb, "home").output()
+
+
+def test_a_large_batchs_entailments_are_committed_a_few_hundred_per_transaction(
+    service: Service, live: LiveReasoning, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The same batch with time to pace them: no bulk load (it would stall every commit beside it), and no
+    # transaction carries more than PACE_STATEMENTS of the job's new entailments (the last one adds the rest of the
+    # job's changes, fewer than that many new ones).
+    monkeypatch.setattr(live_module, "PACE_SECONDS", 60.0)
+    iris = new_map(service)
+    counting = service.kb.writer._transactions.store = CountingStore(service.kb.store)  # type: ignore[assignment]
+    six_hundred_detections(service)
+    live.settled().result()
+    assert not [data for data, _ in counting.loads if f"<{iris.inferred}>" in data]
+    sizes = [n for n in (inferred_lines_of(u, iris) for u in counting.updates) if n]
+    assert sum(sizes) > 4 * live_module.PACE_STATEMENTS and len(sizes) >= 5, sizes
+    assert max(sizes) <= 2 * live_module.PACE_STATEMENTS, sizes
+    assert sizes.count(live_module.PACE_STATEMENTS) >= len(sizes) - 2, sizes
     assert inferred(service, iris) == reason_map(service.kb, "home").output()
     service.ingestion.delete_object("home", 1).result()
     live.settled().result()
