@@ -60,7 +60,8 @@ if TYPE_CHECKING:  # reasoning reads the ingestion's feed; it needs nothing else
 log = logging.getLogger(__name__)
 
 PACE_STATEMENTS = 500
-"""New entailments per transaction when a job has more (about 15 ms of commit under load; see `LiveReasoning._pace`)."""
+"""New entailments per transaction when a job has more (about 25 ms of commit CPU with 10 robots streaming; see
+`LiveReasoning._pace`)."""
 PACE_SECONDS = 3.0
 """How long a job's entailments go in such transactions before the rest is bulk-loaded (when many are left)."""
 
@@ -328,9 +329,9 @@ class LiveReasoning:
         than that are left, or, after `PACE_SECONDS`, as many as the writer bulk-loads; what is left stays in `out`.
 
         A bulk load makes RocksDB flush its memtable and stalls every commit beside it (with 10 robots, commits of
-        130 statements took 180-315 ms during the loads, with 3 ms of CPU), and a few thousand entailments in one
-        transaction hold the robots' frames of that group as long (75-139 ms). A chunk adds about 10 ms to one
-        group. Waiting here paces the reasoner too: while its writes lag, its next job gathers more changes.
+        130-300 statements took 180-657 ms during the loads, with 1-5 ms of CPU), and a few thousand entailments in
+        one transaction hold the robots' frames of their group nearly as long (75-139 ms). A chunk adds about 25 ms
+        to one group. Waiting here paces the reasoner too: while its writes lag, its next job gathers more changes.
 
         Raises:
             StoreUnavailable, OSError, RuntimeError: a chunk's commit failed; the map is reloaded at the next job.
