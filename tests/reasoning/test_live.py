@@ -131,25 +131,35 @@ def inferred_lines_of(update: str, iris: MapIris) -> int:
     return len(block.splitlines())
 
 
+def ingest_six_hundred(service: Service, live: LiveReasoning, monkeypatch: pytest.MonkeyPatch, pace_seconds: float) -> tuple[MapIris, CountingStore]:
+    """A new map, its store counted, and 600 detections ingested and reasoned over with that pacing limit."""
+    monkeypatch.setattr(live_module, "PACE_SECONDS", pace_seconds)
+    iris = new_map(service)
+    counting = service.kb.writer._transactions.store = CountingStore(service.kb.store)  # type: ignore[assignment]
+    six_hundred_detections(service)
+    live.settled().result()
+    return iris, counting
+
+
+def assert_a_full_rebuild_before_and_after_a_removal(service: Service, live: LiveReasoning, iris: MapIris) -> None:
+    assert inferred(service, iris) == reason_map(service.kb, "home").output()
+    service.ingestion.delete_object("home", 1).result()
+    live.settled().result()
+    assert inferred(service, iris) == reason_map(service.kb, "home").output()
+
+
 def test_a_large_batch_whose_entailments_are_bulk_loaded_equals_a_full_rebuild(
     service: Service, live: LiveReasoning, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     # 600 detections entail thousands of statements about the new detections. With no time to pace them in small
     # transactions, the reasoner bulk-loads them itself, beside the writer's queue, before the transaction that moves
     # the rooms' categories; then an object removal retracts some of them.
-    monkeypatch.setattr(live_module, "PACE_SECONDS", 0.0)
-    iris = new_map(service)
-    counting = service.kb.writer._transactions.store = CountingStore(service.kb.store)  # type: ignore[assignment]
-    six_hundred_detections(service)
-    live.settled().result()
+    iris, counting = ingest_six_hundred(service, live, monkeypatch, 0.0)
     inferred_loads = [name for data, name in counting.loads if f"<{iris.inferred}>" in data]
     assert inferred_loads, "the entailments of 600 detections are bulk-loaded"
     assert all(name.startswith("vimantic-reasoning") for name in inferred_loads), inferred_loads
     assert has_type(service, iris, "bath", "ContainsConfirmedToilet")
-    assert inferred(service, iris) == reason_map(service.kb, "home").output()
-    service.ingestion.delete_object("home", 1).result()
-    live.settled().result()
-    assert inferred(service, iris) == reason_map(service.kb, "home").output()
+    assert_a_full_rebuild_before_and_after_a_removal(service, live, iris)
 
 
 def test_a_large_batchs_entailments_are_committed_a_few_hundred_per_transaction(
@@ -158,20 +168,13 @@ def test_a_large_batchs_entailments_are_committed_a_few_hundred_per_transaction(
     # The same batch with time to pace them: no bulk load (it would stall every commit beside it), and no
     # transaction carries more than PACE_STATEMENTS of the job's new entailments (the last one adds the rest of the
     # job's changes, fewer than that many new ones).
-    monkeypatch.setattr(live_module, "PACE_SECONDS", 60.0)
-    iris = new_map(service)
-    counting = service.kb.writer._transactions.store = CountingStore(service.kb.store)  # type: ignore[assignment]
-    six_hundred_detections(service)
-    live.settled().result()
+    iris, counting = ingest_six_hundred(service, live, monkeypatch, 60.0)
     assert not [data for data, _ in counting.loads if f"<{iris.inferred}>" in data]
     sizes = [n for n in (inferred_lines_of(u, iris) for u in counting.updates) if n]
     assert sum(sizes) > 4 * live_module.PACE_STATEMENTS and len(sizes) >= 5, sizes
     assert max(sizes) <= 2 * live_module.PACE_STATEMENTS, sizes
     assert sizes.count(live_module.PACE_STATEMENTS) >= len(sizes) - 2, sizes
-    assert inferred(service, iris) == reason_map(service.kb, "home").output()
-    service.ingestion.delete_object("home", 1).result()
-    live.settled().result()
-    assert inferred(service, iris) == reason_map(service.kb, "home").output()
+    assert_a_full_rebuild_before_and_after_a_removal(service, live, iris)
 
 
 def test_raising_gamma_unconfirms_the_toilet(service: Service, live: LiveReasoning) -> None:
